@@ -1,0 +1,273 @@
+"""``hailfem field new | show | stats``: make, inspect and summarise hail fields."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from hailfem.atomic import atomic_write_text
+from hailfem.cli.args import integer, number
+from hailfem.field import (
+    COUNT_LAWS,
+    Domain,
+    Field,
+    FieldParameters,
+    SizeDistribution,
+    generate_ensemble,
+    generate_field,
+    interference_study,
+    load_field,
+    paper_field_s0,
+    save_field,
+    summarise_ensemble,
+    summarise_field,
+)
+
+__all__ = ["register", "add_generation_options", "parameters_from_args", "field_from_arg"]
+
+
+def add_generation_options(p: argparse.ArgumentParser) -> None:
+    """Options that define how a field is drawn (shared by ``new``, ``stats``, ``study``)."""
+    g = p.add_argument_group("domain and fall (defaults: the paper's 2 x 2 x 20 m at 100 m/s)")
+    g.add_argument(
+        "--length",
+        type=number(0, low_open=True, unit="m"),
+        default=2.0,
+        help="domain length C_L in m (default 2)",
+    )
+    g.add_argument(
+        "--width",
+        type=number(0, low_open=True, unit="m"),
+        default=2.0,
+        help="domain width C_W in m (default 2)",
+    )
+    g.add_argument(
+        "--height",
+        type=number(0, low_open=True, unit="m"),
+        default=20.0,
+        help="domain height C_H above the target in m (default 20)",
+    )
+    g.add_argument(
+        "--v0",
+        type=number(0, low_open=True, unit="m/s"),
+        default=100.0,
+        help="vertical fall speed in m/s (default 100)",
+    )
+    g.add_argument(
+        "--velocity",
+        type=float,
+        nargs=3,
+        metavar=("VX", "VY", "VZ"),
+        help="full velocity vector in m/s for an oblique fall (VZ < 0); overrides --v0",
+    )
+    d = p.add_argument_group(
+        "size distribution N(D) = N0 D^eta exp(-lambda D), D >= Dmin "
+        "(default: Ziegler et al. 1983 Collection B, the paper's fit)"
+    )
+    d.add_argument(
+        "--n0", type=number(0, low_open=True, unit="m^-3 mm^-1"), help="N0 in stones per m^3 per mm"
+    )
+    d.add_argument("--eta", type=number(-1, low_open=True), help="exponent eta")
+    d.add_argument(
+        "--lam", type=number(0, low_open=True, unit="mm^-1"), help="decay lambda in 1/mm"
+    )
+    d.add_argument(
+        "--dmin", type=number(0, low_open=True, unit="mm"), help="smallest diameter Dmin in mm"
+    )
+    d.add_argument(
+        "--count-law",
+        choices=COUNT_LAWS,
+        default="ceil",
+        help="number of stones: ceil(n_V V) as in the paper, or Poisson(n_V V)",
+    )
+    d.add_argument(
+        "--g2-max-fraction",
+        type=number(0, 1, high_open=True),
+        default=0.5,
+        help="g2 (major minus minor diameter) is uniform on [0, this * g1] (default 0.5)",
+    )
+
+
+def parameters_from_args(a: argparse.Namespace) -> FieldParameters:
+    """The :class:`FieldParameters` the options describe."""
+    base = SizeDistribution.preset()
+    dist = SizeDistribution(
+        a.n0 if a.n0 is not None else base.n0_per_m3_per_mm,
+        a.eta if a.eta is not None else base.eta,
+        a.lam if a.lam is not None else base.lambda_per_mm,
+        a.dmin if a.dmin is not None else base.d_min_mm,
+    )
+    velocity = tuple(a.velocity) if a.velocity else (0.0, 0.0, -a.v0)
+    return FieldParameters(
+        domain=Domain(a.length, a.width, a.height),
+        distribution=dist,
+        velocity=velocity,
+        count_law=a.count_law,
+        g2_max_fraction=a.g2_max_fraction,
+    )
+
+
+def field_from_arg(path: str | None) -> Field:
+    """A field file, or the paper's S0 for ``None`` or ``"S0"``."""
+    if path is None or path == "S0":
+        return paper_field_s0()
+    return load_field(path)
+
+
+def _new(a: argparse.Namespace) -> int:
+    f = generate_field(parameters_from_args(a), seed=a.seed, index=a.index)
+    paths = save_field(f, a.out)
+    p = f.parameters
+    print(
+        f"{f.n_stones} stones (expected n_V V = {p.expected_count:.4g}, law {p.count_law}), "
+        f"seed {a.seed}, field {a.index}"
+    )
+    print("wrote " + ", ".join(map(str, paths)))
+    return 0
+
+
+def format_field_table(f: Field) -> str:
+    """The Eq. (27) table with tilt and arrival times, as text."""
+    head = (
+        f"{'#':>3} {'g1':>7} {'g2':>7} {'minor':>7} {'X1':>8} {'X2':>8} {'X3':>9} "
+        f"{'psi1':>6} {'psi2':>6} {'tilt':>5} {'v3':>7} {'t_c':>8} {'X3/v0':>8}"
+    )
+    unit = (
+        f"{'':>3} {'mm':>7} {'mm':>7} {'mm':>7} {'mm':>8} {'mm':>8} {'mm':>9} "
+        f"{'deg':>6} {'deg':>6} {'deg':>5} {'m/s':>7} {'ms':>8} {'ms':>8}"
+    )
+    rows = [head, unit]
+    tc, tx = f.contact_time * 1e3, f.centre_arrival_time * 1e3
+    for i in range(f.n_stones):
+        rows.append(
+            f"{i:>3} {f.g1[i] * 1e3:7.2f} {f.g2[i] * 1e3:7.2f} {f.minor_diameter[i] * 1e3:7.2f} "
+            f"{f.centre[i, 0] * 1e3:8.1f} {f.centre[i, 1] * 1e3:8.1f} {f.centre[i, 2] * 1e3:9.1f} "
+            f"{np.degrees(f.psi1[i]):6.1f} {np.degrees(f.psi2[i]):6.1f} "
+            f"{np.degrees(f.tilt[i]):5.1f} {f.velocity[i, 2]:7.1f} {tc[i]:8.3f} {tx[i]:8.3f}"
+        )
+    return "\n".join(rows)
+
+
+def _show(a: argparse.Namespace) -> int:
+    f = field_from_arg(a.file)
+    d = f.domain
+    print(
+        f"field {f.name}: {f.n_stones} stones in {d.length:g} x {d.width:g} x {d.height:g} m "
+        f"(V = {d.volume:g} m^3)"
+    )
+    print(format_field_table(f))
+    for label, arrival in (("support height (X3 - h)/v0", "support"), ("centre X3/v0", "centre")):
+        s = summarise_field(f, arrival)
+        print(
+            f"intervals from {label}: "
+            + ", ".join(f"{x:.2f}" for x in s.intervals * 1e3)
+            + f" ms; mean {s.mean_interval * 1e3:.2f} ms"
+        )
+    s = summarise_field(f)
+    print(f"E(dt) = C_H/((N+1) v0) = {s.expected_interval * 1e3:.2f} ms")
+    eg1 = "" if s.expected_g1 is None else f", E(g1) = {s.expected_g1 * 1e3:.2f} mm"
+    print(f"mean g1 = {s.mean_g1 * 1e3:.2f} mm{eg1}")
+    return 0
+
+
+def _stats(a: argparse.Namespace) -> int:
+    from hailfem.plots.field_plots import (
+        plot_convergence,
+        plot_diameter_histogram,
+        plot_interference,
+    )
+
+    params = parameters_from_args(a)
+    fields = list(generate_ensemble(params, seed=a.seed, count=a.fields))
+    summary = summarise_ensemble(fields)
+    inter = interference_study(fields, a.speeds, a.plate_length, a.wave_speed, a.threshold)
+    out = Path(a.out)
+    report = {
+        "seed": a.seed,
+        "parameters": {
+            "domain_m": [params.domain.length, params.domain.width, params.domain.height],
+            "velocity_m_per_s": list(params.velocity),
+            "count_law": params.count_law,
+            "distribution": params.distribution.to_dict(),
+            "number_density_per_m3": params.distribution.number_density,
+            "expected_count": params.expected_count,
+        },
+        "summary": summary.to_dict(),
+        "interference": inter.to_dict(),
+    }
+    atomic_write_text(out / "field_stats.json", json.dumps(report, indent=1) + "\n")
+    plot_diameter_histogram(fields, params.distribution, out / "diameters.png")
+    plot_convergence(summary, out / "convergence.png")
+    plot_interference(inter, out / "interference.png")
+    print(f"{a.fields} fields, {report['summary']['n_stones_total']} stones")
+    print(
+        f"mean interval {summary.pooled_mean_interval * 1e3:.2f} ms "
+        f"(E(dt) {summary.pooled_expected_interval * 1e3:.2f} ms); "
+        f"mean g1 {summary.pooled_mean_g1 * 1e3:.2f} mm "
+        f"(E(g1) {params.distribution.mean_mm:.2f} mm)"
+    )
+    print(
+        f"interference fit P = {inter.fit_a:.4g} + {inter.fit_b:.4g} v0; "
+        f"P <= {inter.threshold:g} up to v0 = {inter.v0_max_fit:.1f} m/s (fit), "
+        f"{inter.v0_max_exact:.1f} m/s (exact law)"
+    )
+    print(f"wrote {out}/field_stats.json, diameters.png, convergence.png, interference.png")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``field`` and its sub-commands."""
+    fp = sub.add_parser("field", help="make, inspect, summarise and run hail fields")
+    fs = fp.add_subparsers(dest="field_command", metavar="SUBCOMMAND", parser_class=type(fp))
+    fs.required = True
+
+    p = fs.add_parser("new", help="draw a random field and write FILE.json and FILE.csv")
+    add_generation_options(p)
+    p.add_argument("--seed", type=integer(0), default=0, help="random seed (default 0)")
+    p.add_argument(
+        "--index",
+        type=integer(0),
+        default=0,
+        help="field number k within the seed's ensemble (default 0)",
+    )
+    p.add_argument("--out", default="field.json", help="output file (default field.json)")
+    p.set_defaults(func=_new)
+
+    p = fs.add_parser("show", help="print a field's Eq. (27) table, arrival times and intervals")
+    p.add_argument("file", nargs="?", help="field .json or .csv (default: the paper's S0)")
+    p.set_defaults(func=_show)
+
+    p = fs.add_parser("stats", help="statistics of K random fields (JSON + PNG)")
+    add_generation_options(p)
+    p.add_argument("--fields", type=integer(1), default=10, help="number of fields K (default 10)")
+    p.add_argument("--seed", type=integer(0), default=0, help="random seed (default 0)")
+    p.add_argument(
+        "--speeds",
+        type=number(0, low_open=True, unit="m/s"),
+        nargs="+",
+        default=[100.0, 200.0, 300.0, 400.0, 500.0, 600.0, 700.0, 800.0, 900.0],
+        help="impact speeds in m/s for the interference study (default 100..900)",
+    )
+    p.add_argument(
+        "--plate-length",
+        type=number(0, low_open=True, unit="m"),
+        default=1.0,
+        help="plate characteristic length l in m (default 1)",
+    )
+    p.add_argument(
+        "--wave-speed",
+        type=number(0, low_open=True, unit="m/s"),
+        default=2000.0,
+        help="flexural wave speed c0 in m/s (default 2000)",
+    )
+    p.add_argument(
+        "--threshold",
+        type=number(0, 1, low_open=True, high_open=True),
+        default=0.05,
+        help="largest acceptable interference probability (default 0.05)",
+    )
+    p.add_argument("--out", default="field-stats", help="output folder (default field-stats)")
+    p.set_defaults(func=_stats)

@@ -1,0 +1,75 @@
+"""Monte Carlo generation of random hail fields (SPEC section 1).
+
+Field ``k`` of seed ``s`` is drawn from ``SeedSequence(s, spawn_key=(k,))``, the
+k-th child of ``SeedSequence(s).spawn(K)``: it is the same field whatever the
+ensemble size K, and different fields use independent streams.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+
+import numpy as np
+
+from hailfem.errors import check_range
+from hailfem.field.grid import grid_centres
+from hailfem.field.model import Field, FieldParameters
+
+__all__ = ["field_rng", "draw_count", "generate_field", "generate_ensemble"]
+
+
+def field_rng(seed: int, index: int = 0) -> np.random.Generator:
+    """The independent random stream of field ``index`` of ``seed``."""
+    check_range("seed", seed, 0)
+    check_range("field index", index, 0)
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(index,))))
+
+
+def draw_count(rng: np.random.Generator, expected: float, law: str) -> int:
+    """Number of stones: ``ceil(expected)`` (the paper) or Poisson with that mean."""
+    if law == "ceil":
+        # a float rounding of an exact integer count (5.000000001) must not add a stone
+        return int(math.ceil(expected - 1e-9))
+    return int(rng.poisson(expected))
+
+
+def generate_field(
+    parameters: FieldParameters | None = None, seed: int = 0, index: int = 0, name: str = ""
+) -> Field:
+    """Draw field ``index`` of ``seed``.
+
+    Draw order (fixed, for reproducibility): count, g1, g2, cubes, psi1, psi2.
+    """
+    p = parameters or FieldParameters()
+    rng = field_rng(seed, index)
+    n = draw_count(rng, p.expected_count, p.count_law)
+    g1 = p.distribution.sample(rng, n) * 1e-3
+    g2 = rng.uniform(0.0, p.g2_max_fraction, n) * g1
+    delta = float(g1.max()) if n else 0.0
+    centre = grid_centres(rng, n, p.domain.extent, delta) if n else np.zeros((0, 3))
+    psi1 = rng.uniform(0.0, 2 * np.pi, n)
+    psi2 = rng.uniform(0.0, np.pi, n)
+    return Field(
+        domain=p.domain,
+        g1=g1,
+        g2=g2,
+        centre=centre,
+        psi1=psi1,
+        psi2=psi2,
+        velocity=np.tile(np.asarray(p.velocity, dtype=float), (n, 1)),
+        angular_velocity=np.zeros((n, 3)),
+        parameters=p,
+        seed=seed,
+        index=index,
+        name=name or f"seed{seed}-field{index}",
+    )
+
+
+def generate_ensemble(
+    parameters: FieldParameters | None = None, seed: int = 0, count: int = 10
+) -> Iterator[Field]:
+    """Fields 0 .. count-1 of ``seed``, lazily."""
+    check_range("number of fields", count, 1)
+    for k in range(int(count)):
+        yield generate_field(parameters, seed, k)

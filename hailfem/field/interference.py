@@ -1,0 +1,149 @@
+"""Probability that flexural stress waves of consecutive impacts interfere (SPEC section 4).
+
+Two impacts interfere in a plate of characteristic length ``l`` with flexural wave
+speed ``c0`` when they are less than ``l / c0`` apart.  The Monte Carlo estimate is
+``P = N(dt <= l/c0) / (N - 1)`` pooled over fields (the paper).  For N arrivals
+uniform over the fall height C_H the gap law is exact,
+``P(gap <= s) = 1 - (1 - s / C_H)^N`` with ``s = l v0 / c0``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import optimize, stats
+
+from hailfem.field.arrival import contact_times
+from hailfem.field.model import Field
+from hailfem.field.stats import impact_intervals
+
+__all__ = [
+    "InterferenceResult",
+    "interference_probability",
+    "exact_interference_probability",
+    "clopper_pearson",
+    "interference_study",
+]
+
+
+def clopper_pearson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Exact binomial confidence interval of a proportion ``k / n``."""
+    if n == 0:
+        return (0.0, 1.0)
+    alpha = 1.0 - confidence
+    lo = 0.0 if k == 0 else float(stats.beta.ppf(alpha / 2, k, n - k + 1))
+    hi = 1.0 if k == n else float(stats.beta.ppf(1 - alpha / 2, k + 1, n - k))
+    return lo, hi
+
+
+def _arrivals_at(f: Field, v0: float) -> np.ndarray:
+    """Arrival times (s) of ``f``'s stones if they fell vertically at ``v0``."""
+    return contact_times(f.centre[:, 2], f.half_extent, np.full(f.n_stones, -v0))
+
+
+def interference_probability(
+    fields: Sequence[Field], v0: float, length_m: float = 1.0, wave_speed: float = 2000.0
+) -> tuple[int, int]:
+    """``(k, n)``: intervals no longer than ``l / c0`` and all intervals, pooled."""
+    limit = length_m / wave_speed
+    k = n = 0
+    for f in fields:
+        dt = impact_intervals(_arrivals_at(f, v0))
+        k += int(np.count_nonzero(dt <= limit))
+        n += dt.size
+    return k, n
+
+
+def exact_interference_probability(
+    n_stones: np.ndarray, height_m: np.ndarray, v0: float, length_m: float, wave_speed: float
+) -> float:
+    """The spacing law pooled like the estimate: fields weighted by their N - 1 gaps."""
+    n = np.asarray(n_stones, dtype=float)
+    s_over_h = np.clip(length_m * v0 / (wave_speed * np.asarray(height_m, dtype=float)), 0, 1)
+    p = 1.0 - (1.0 - s_over_h) ** n
+    w = np.maximum(n - 1, 0)
+    return float(np.sum(w * p) / np.sum(w)) if w.sum() else np.nan
+
+
+@dataclass(frozen=True)
+class InterferenceResult:
+    """Monte Carlo and exact interference probability over a range of v0 (m/s)."""
+
+    v0: np.ndarray
+    probability: np.ndarray
+    ci_low: np.ndarray
+    ci_high: np.ndarray
+    exact: np.ndarray
+    fit_a: float
+    fit_b: float
+    threshold: float
+    v0_max_fit: float
+    v0_max_exact: float
+    length_m: float
+    wave_speed: float
+    confidence: float
+
+    def to_dict(self) -> dict:
+        return {
+            "length_m": self.length_m,
+            "wave_speed_m_per_s": self.wave_speed,
+            "confidence": self.confidence,
+            "v0_m_per_s": self.v0.tolist(),
+            "monte_carlo": self.probability.tolist(),
+            "ci_low": self.ci_low.tolist(),
+            "ci_high": self.ci_high.tolist(),
+            "exact_spacing_law": self.exact.tolist(),
+            "linear_fit": {"a": self.fit_a, "b_s_per_m": self.fit_b},
+            "threshold": self.threshold,
+            "v0_max_from_fit_m_per_s": self.v0_max_fit,
+            "v0_max_from_exact_law_m_per_s": self.v0_max_exact,
+            "note": "CI is Clopper-Pearson on pooled intervals (intervals of one field are "
+            "treated as independent trials)",
+        }
+
+
+def interference_study(
+    fields: Sequence[Field],
+    v0: Sequence[float] = (100, 300, 500, 700, 900),
+    length_m: float = 1.0,
+    wave_speed: float = 2000.0,
+    threshold: float = 0.05,
+    confidence: float = 0.95,
+) -> InterferenceResult:
+    """Estimate, exact law, linear fit P = a + b v0 and the largest v0 with P <= threshold."""
+    v = np.asarray(v0, dtype=float)
+    kn = [interference_probability(fields, x, length_m, wave_speed) for x in v]
+    p = np.array([k / n if n else np.nan for k, n in kn])
+    ci = np.array([clopper_pearson(k, n, confidence) for k, n in kn])
+    n_st = np.array([f.n_stones for f in fields])
+    h = np.array([f.domain.height for f in fields])
+
+    def exact(x: float) -> float:
+        return exact_interference_probability(n_st, h, x, length_m, wave_speed)
+
+    ex = np.array([exact(x) for x in v])
+    b, a = np.polyfit(v, p, 1) if len(v) >= 2 else (np.nan, np.nan)
+    v_fit = (threshold - a) / b if b > 0 else np.inf
+    hi = wave_speed * float(h.max()) / length_m
+    v_exact = (
+        optimize.brentq(lambda x: exact(x) - threshold, 1e-9, hi)
+        if exact(1e-9) < threshold < exact(hi)
+        else np.nan
+    )
+    return InterferenceResult(
+        v0=v,
+        probability=p,
+        ci_low=ci[:, 0],
+        ci_high=ci[:, 1],
+        exact=ex,
+        fit_a=float(a),
+        fit_b=float(b),
+        threshold=threshold,
+        v0_max_fit=float(v_fit),
+        v0_max_exact=float(v_exact),
+        length_m=length_m,
+        wave_speed=wave_speed,
+        confidence=confidence,
+    )
