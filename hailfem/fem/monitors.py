@@ -1,0 +1,173 @@
+"""Hooks on the time loop: checks, termination, progress and writers run between calls.
+
+Each monitor gets the :class:`Run` once per output interval (``check``) and may end
+the run (return a reason string) or stop it with a :class:`SimulationError`.  The
+loop itself has no ``if`` for any of them.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hailfem.errors import SimulationError
+from hailfem.fem import layout as L
+from hailfem.fem.body import Body
+from hailfem.fem.settings import SolverSettings
+from hailfem.fem.state import SolverState
+from hailfem.mesh.quality import tet_min_altitudes
+
+__all__ = [
+    "Run",
+    "Monitor",
+    "EnergyBalance",
+    "EndWhenDone",
+    "ProgressBar",
+    "balance_error",
+    "worst_element",
+]
+
+
+@dataclass
+class Run:
+    """What monitors see: the state and the histories collected so far."""
+
+    state: SolverState
+    body: Body
+    settings: SolverSettings
+    time_scale: float  # g1 / v0 (s): the stone's crossing time
+    t_end: float
+    speed: float  # normal impact speed (m/s)
+    force_chunks: list = field(default_factory=list)  # (t, F) arrays per call
+    energy_rows: list = field(default_factory=list)  # (t, energies) per output
+    last_force: float = 0.0  # largest |F| over the last interval (N)
+    first_contact: float | None = None
+
+
+def balance_error(energy: np.ndarray) -> float:
+    """Ledger residual (KE + elastic + dissipated + contact + eroded - W - E0) / E0."""
+    total = energy[L.E_KINETIC : L.E_ERODED + 1].sum() - energy[L.E_EXTERNAL]
+    return float((total - energy[L.E_INITIAL]) / max(energy[L.E_INITIAL], 1e-300))
+
+
+def worst_element(run: Run) -> str:
+    """The live element with the smallest altitude, as text for error messages."""
+    st = run.state
+    live = st.active[: st.n_active]
+    if live.size == 0:
+        return "no live elements"
+    alt = tet_min_altitudes(st.x, st.conn[live])
+    k = int(np.argmin(alt))
+    e = int(live[k])
+    c = st.x[st.conn[e]].mean(axis=0) * 1e3
+    return (
+        f"worst element {e} (altitude {alt[k] * 1e3:.3g} mm, centre "
+        f"({c[0]:.2f}, {c[1]:.2f}, {c[2]:.2f}) mm)"
+    )
+
+
+class Monitor:
+    """Base hook; override what you need."""
+
+    def start(self, run: Run) -> None:  # noqa: B027 - optional hook
+        pass
+
+    def check(self, run: Run) -> str | None:
+        return None
+
+    def finish(self, run: Run) -> None:  # noqa: B027 - optional hook
+        pass
+
+
+class EnergyBalance(Monitor):
+    """Stop when the energy ledger no longer balances within ``limit``."""
+
+    def __init__(self, limit: float):
+        self.limit = limit
+        self.worst = 0.0
+
+    def check(self, run: Run) -> str | None:
+        err = balance_error(run.state.energy)
+        self.worst = max(self.worst, abs(err))
+        if abs(err) > self.limit:
+            st = run.state
+            raise SimulationError(
+                f"energy balance error {err:+.1%} exceeds {self.limit:.0%} at step "
+                f"{int(st.clock[L.STEP])}, t = {st.time * 1e3:.4f} ms; {worst_element(run)}"
+            )
+        return None
+
+
+class EndWhenDone(Monitor):
+    """End once the force has been zero for a while and nothing moves towards the plane.
+
+    Nothing moves towards the plane when free particles (nodes without live
+    elements) are not falling and the connected stone's momentum points up (or it
+    rests).  A hard limit ``t_end`` applies regardless.
+    """
+
+    def __init__(self, quiet_time: float):
+        self.quiet_time = quiet_time
+        self.zero_since: float | None = None
+
+    def check(self, run: Run) -> str | None:
+        st = run.state
+        t = st.time
+        if t >= run.t_end:
+            return "time limit"
+        if run.first_contact is None:
+            return None
+        # negligible next to the mean impact force m v0 / (g1 / v0); above resting weight
+        tol = 1e-3 * run.body.full_mass * run.speed / run.time_scale
+        if abs(run.last_force) > tol:
+            self.zero_since = None
+            return None
+        if self.zero_since is None:
+            self.zero_since = t
+        if t - self.zero_since < self.quiet_time:
+            return None
+        connected = np.zeros(len(st.m), dtype=bool)
+        connected[st.conn[st.active[: st.n_active]].ravel()] = True
+        free = ~connected
+        falling = free & (st.v[:, 2] < -0.01 * run.speed) & (st.x[:, 2] > 0.0)
+        if falling.any():
+            return None
+        if (~free).any() and float(np.sum(st.m[~free] * st.v[~free, 2])) < 0.0:
+            return None
+        return "force zero and nothing moving towards the plane"
+
+
+class ProgressBar(Monitor):
+    """A tqdm bar over simulated time (ETA from the wall clock)."""
+
+    def __init__(self, label: str = "stone", enabled: bool | None = None):
+        self.label = label
+        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+        self.bar = None
+
+    def start(self, run: Run) -> None:
+        if self.enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=round(run.t_end * 1e6, 1),
+                unit="us",
+                desc=self.label,
+                leave=False,
+                dynamic_ncols=True,
+            )
+
+    def check(self, run: Run) -> str | None:
+        if self.bar is not None:
+            self.bar.n = round(min(run.state.time, run.t_end) * 1e6, 1)
+            self.bar.set_postfix(
+                steps=int(run.state.clock[L.STEP]), live=run.state.n_active, refresh=False
+            )
+            self.bar.refresh()
+        return None
+
+    def finish(self, run: Run) -> None:
+        if self.bar is not None:
+            self.bar.close()

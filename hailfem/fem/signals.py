@@ -1,0 +1,122 @@
+"""Force signals: impulse-conserving resampling and named zero-phase low-pass filters.
+
+Filter names (every reported peak carries one):
+
+* ``raw``: the force of every time step, unfiltered;
+* ``meanNus``: centred moving average over N microseconds (``mean50us``);
+* ``butterK-FkHz``: Butterworth of order K, cut-off F kHz, run forwards and
+  backwards (``scipy.signal.sosfiltfilt``: zero phase, order 2K);
+* ``cfcN``: SAE J211 channel frequency class N (the crash-test filter: a 2-pole
+  Butterworth run forwards and backwards, -3 dB near 1.65 N Hz).
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from hailfem.errors import UsageError
+
+__all__ = [
+    "parse_filter",
+    "check_filter",
+    "apply_filter",
+    "resample_force",
+    "cumulative_impulse",
+]
+
+_PATTERNS = {
+    "mean": re.compile(r"^mean(\d+(?:\.\d+)?)us$"),
+    "butter": re.compile(r"^butter(\d+)-(\d+(?:\.\d+)?)khz$"),
+    "cfc": re.compile(r"^cfc(\d+(?:\.\d+)?)$"),
+}
+
+
+def parse_filter(name: str) -> tuple[str, tuple[float, ...]]:
+    """``(kind, parameters)`` of a filter name; raises :class:`UsageError` if malformed."""
+    n = name.strip().lower()
+    if n == "raw":
+        return "raw", ()
+    for kind, pat in _PATTERNS.items():
+        m = pat.match(n)
+        if m:
+            return kind, tuple(float(g) for g in m.groups())
+    raise UsageError(
+        f"force filter {name!r} is unknown: use raw, meanNus (mean10us), "
+        f"butterK-FkHz (butter4-50kHz) or cfcN (cfc1000)"
+    )
+
+
+def check_filter(name: str, interval: float) -> None:
+    """Raise :class:`UsageError` unless ``name`` can filter a signal sampled at ``interval``."""
+    kind, p = parse_filter(name)
+    nyquist = 0.5 / interval
+    cutoff = {"butter": p[1] * 1e3 if p else 0, "cfc": 2.0775 * p[0] if p else 0}.get(kind, 0)
+    if cutoff >= nyquist:
+        raise UsageError(
+            f"force filter {name}: its cut-off {cutoff / 1e3:g} kHz must be below "
+            f"the Nyquist frequency {nyquist / 1e3:g} kHz of the "
+            f"{interval * 1e6:g} us output interval"
+        )
+
+
+def cumulative_impulse(t: np.ndarray, force: np.ndarray) -> np.ndarray:
+    """Trapezoidal running integral of ``force`` over ``t`` (N s), shape like ``t``."""
+    out = np.zeros_like(np.asarray(force, dtype=float))
+    if len(t) > 1:
+        out[1:] = np.cumsum(0.5 * (force[1:] + force[:-1]) * np.diff(t))
+    return out
+
+
+def resample_force(
+    t: np.ndarray, force: np.ndarray, interval: float, t_end: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Bin averages of a force on a uniform grid that keep the impulse exactly.
+
+    ``t``, ``force``: (K,) per-step history (starting at t = 0 with zero force).
+    Returns ``(t_grid, f_grid)``: bin centres ``(j + 1/2) interval`` and the mean
+    force in each bin, from the difference of the cumulative impulse.
+    """
+    t = np.concatenate([[0.0], np.asarray(t, dtype=float)])
+    f = np.concatenate([[0.0], np.asarray(force, dtype=float)])
+    end = t[-1] if t_end is None else t_end
+    n = max(int(np.ceil(end / interval - 1e-9)), 1)
+    edges = np.arange(n + 1) * interval
+    impulse = np.interp(edges, t, cumulative_impulse(t, f))
+    return edges[:-1] + interval / 2, np.diff(impulse) / interval
+
+
+def _cfc(x: np.ndarray, dt: float, cfc: float) -> np.ndarray:
+    # SAE J211-1 (2014) Appendix C digital filter, applied forwards then backwards
+    wd = 2 * np.pi * cfc * 2.0775
+    wa = np.sin(wd * dt / 2) / np.cos(wd * dt / 2)
+    a0 = wa**2 / (1 + np.sqrt(2) * wa + wa**2)
+    a1, a2 = 2 * a0, a0
+    b1 = -2 * (wa**2 - 1) / (1 + np.sqrt(2) * wa + wa**2)
+    b2 = (-1 + np.sqrt(2) * wa - wa**2) / (1 + np.sqrt(2) * wa + wa**2)
+    from scipy.signal import filtfilt
+
+    return filtfilt([a0, a1, a2], [1.0, -b1, -b2], x, padtype="constant")
+
+
+def apply_filter(force: np.ndarray, interval: float, name: str) -> np.ndarray:
+    """Filter a uniformly sampled force (sample spacing ``interval`` s) by name."""
+    kind, p = parse_filter(name)
+    x = np.asarray(force, dtype=float)
+    if kind == "raw" or x.size < 4:
+        return x.copy()
+    # pad with zeros (the force is zero before contact and after it), so edges do not ring
+    pad = np.zeros(max(64, x.size // 4))
+    xp = np.concatenate([pad, x, pad])
+    if kind == "mean":
+        w = max(int(round(p[0] * 1e-6 / interval)), 1)
+        y = np.convolve(xp, np.ones(w) / w, mode="same")
+    elif kind == "butter":
+        from scipy.signal import butter, sosfiltfilt
+
+        check_filter(name, interval)
+        y = sosfiltfilt(butter(int(p[0]), p[1] * 1e3 * 2 * interval, output="sos"), xp)
+    else:
+        y = _cfc(xp, interval, p[0])
+    return y[pad.size : pad.size + x.size]

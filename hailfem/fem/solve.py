@@ -1,0 +1,232 @@
+"""Run the explicit solver on a body: the compiled loop plus its hooks, into a result."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hailfem.errors import SimulationError
+from hailfem.fem import layout as L
+from hailfem.fem.body import Body
+from hailfem.fem.loop import advance
+from hailfem.fem.material import Material
+from hailfem.fem.monitors import EndWhenDone, EnergyBalance, Monitor, Run, worst_element
+from hailfem.fem.settings import SolverSettings
+from hailfem.fem.signals import apply_filter, resample_force
+from hailfem.fem.state import SolverState, build_state
+
+__all__ = ["ImpactResult", "simulate", "impact_summary"]
+
+
+@dataclass
+class ImpactResult:
+    """Force on the target and the energy ledger of one impact (whole body, SI).
+
+    time_raw, force_raw: (K,) every time step.  time, force: (M,) bin centres and
+    bin means at ``interval``; force_filtered: (M,) through ``filter_name``.
+    energy_time: (P,), energy: (P, 8) ledger at each output (columns
+    :data:`hailfem.fem.layout.ENERGY_NAMES`).  summary: scalars (see
+    :func:`impact_summary`).  state: the final solver state (arrays of the model,
+    which may be a half or quarter of the body).
+    """
+
+    time_raw: np.ndarray
+    force_raw: np.ndarray
+    interval: float
+    time: np.ndarray
+    force: np.ndarray
+    filter_name: str
+    force_filtered: np.ndarray
+    energy_time: np.ndarray
+    energy: np.ndarray
+    summary: dict
+    state: SolverState = field(repr=False)
+
+
+def _peak(t: np.ndarray, f: np.ndarray) -> tuple[float, float]:
+    if f.size == 0:
+        return 0.0, 0.0
+    k = int(np.argmax(f))
+    return float(f[k]), float(t[k])
+
+
+def impact_summary(result: ImpactResult, body: Body, speed: float) -> dict:
+    """Peaks (each named by its signal), impulse, duration, energies, counts."""
+    st = result.state
+    mean_name = f"mean{result.interval * 1e6:g}us"
+    peaks, t_peaks = {}, {}
+    for name, t, f in (
+        ("raw", result.time_raw, result.force_raw),
+        (mean_name, result.time, result.force),
+        (result.filter_name, result.time, result.force_filtered),
+    ):
+        p, tp = _peak(t, f)
+        peaks[name], t_peaks[name] = p * 1e-3, tp * 1e3
+    impulse = float(np.sum(result.force) * result.interval)
+    momentum = body.full_mass * speed
+    above = np.nonzero(result.force > 0.01 * max(result.force.max(initial=0.0), 1e-300))[0]
+    duration = (
+        float(result.time[above[-1]] - result.time[above[0]] + result.interval)
+        if above.size
+        else 0.0
+    )
+    e = result.energy[-1] if len(result.energy) else st.energy
+    status = st.status
+    return {
+        "peak_force_kN": peaks,
+        "time_to_peak_ms": t_peaks,
+        "impulse_Ns": impulse,
+        "momentum_Ns": momentum,
+        "impulse_over_momentum": impulse / momentum if momentum else float("nan"),
+        "contact_duration_ms": duration * 1e3,
+        "contact_duration_definition": "first to last output bin above 1 % of the peak",
+        "energies_J": {n: float(e[i] / body.mass_fraction) for i, n in enumerate(L.ENERGY_NAMES)},
+        "eroded_fraction": float(np.mean(status == L.ERODED)),
+        "failed_fraction": float(np.mean(status == L.FAILED)),
+        "steps": int(st.clock[L.STEP]),
+        "dt_min_s": float(st.clock[L.DT_SMALLEST]),
+        "dt_max_s": float(st.clock[L.DT_LARGEST]),
+        "n_nodes": body.n_nodes,
+        "n_elements": body.n_elements,
+        "model_fraction": body.mass_fraction,
+        "mass_kg": body.full_mass,
+        "simulated_time_ms": st.time * 1e3,
+    }
+
+
+def _fail(code: int, run: Run) -> SimulationError:
+    st = run.state
+    where = f"step {int(st.clock[L.STEP])}, t = {st.time * 1e3:.4f} ms"
+    if code == L.NOT_FINITE:
+        node = int(st.info[L.INFO_NODE])
+        at = (
+            ""
+            if node < 0
+            else (f"; first bad node {node} at {np.array2string(st.x[node] * 1e3, precision=2)} mm")
+        )
+        return SimulationError(f"NaN or infinite value at {where}{at}; {worst_element(run)}")
+    e = int(st.info[L.INFO_ELEMENT])
+    centre = np.array2string(st.x[st.conn[e]].mean(axis=0) * 1e3, precision=2)
+    if code == L.INVERTED:
+        return SimulationError(
+            f"element {e} at {centre} mm inverted at {where} and erosion is "
+            f"off (failure 'none'); use failure 'erode' or 'fail'"
+        )
+    return SimulationError(
+        f"time step of element {e} at {centre} mm collapsed below "
+        f"{run.settings.min_step_ratio:g} x the initial step at {where}"
+    )
+
+
+def simulate(
+    body: Body,
+    material: Material,
+    settings: SolverSettings,
+    velocity: np.ndarray,
+    angular_velocity: np.ndarray | None = None,
+    time_scale: float | None = None,
+    monitors: Sequence[Monitor] = (),
+) -> ImpactResult:
+    """Impact of ``body`` (moving at ``velocity``, m/s: (3,) or (N, 3)) on the plane Z = 0.
+
+    ``time_scale`` (s) sets the time limit and the quiet time (default: body height
+    over the normal speed).  ``monitors`` are extra hooks (progress, writers); the
+    energy check and the termination rule are always on.
+    """
+    t_wall = time.perf_counter()
+    velocity = np.asarray(velocity, dtype=float)
+    mean_v = velocity.reshape(-1, 3).mean(axis=0)
+    speed = max(-float(mean_v[2]), 1e-12)
+    if time_scale is None:
+        time_scale = float(np.ptp(body.points[:, 2])) / speed
+    state = build_state(body, material, settings, velocity, angular_velocity)
+    run = Run(
+        state=state,
+        body=body,
+        settings=settings,
+        time_scale=time_scale,
+        t_end=settings.end_time_factor * time_scale,
+        speed=speed,
+    )
+    quiet = max(settings.quiet_time_factor * time_scale, 10 * settings.output_interval)
+    hooks = [EnergyBalance(settings.energy_limit), EndWhenDone(quiet), *monitors]
+    interval = settings.output_interval
+    steps_per_interval = interval / state.clock[L.DT_NEW]
+    cap = int(min(max(8 * steps_per_interval + 64, 256), 1_000_000))
+    out_t, out_f = np.empty(cap), np.empty(cap)
+    for h in hooks:
+        h.start(run)
+    scale = 1.0 / body.mass_fraction
+    contact_tol = 1e-3 * body.full_mass * speed / time_scale
+    solver_time = 0.0
+    element_cycles = 0.0
+    reason = None
+    t_next = interval
+    try:
+        while reason is None:
+            n_live = state.n_active
+            t0 = time.perf_counter()
+            code = advance(*state.kernel_args(), out_t, out_f, state.info, t_next)
+            solver_time += time.perf_counter() - t0
+            w = int(state.info[L.INFO_WRITTEN])
+            element_cycles += w * 0.5 * (n_live + state.n_active)
+            if w:
+                tf = (out_t[:w].copy(), out_f[:w] * scale)
+                run.force_chunks.append(tf)
+                run.last_force = float(np.max(np.abs(tf[1])))
+                if run.first_contact is None and run.last_force > contact_tol:
+                    run.first_contact = float(tf[0][0])
+            if code == L.BUFFER_FULL:
+                continue
+            if code != L.OK:
+                raise _fail(code, run)
+            run.energy_rows.append((state.time, state.energy.copy()))
+            for h in hooks:
+                reason = h.check(run) or reason
+            t_next += interval
+    finally:
+        for h in hooks:
+            h.finish(run)
+    if run.force_chunks:
+        t_raw = np.concatenate([c[0] for c in run.force_chunks])
+        f_raw = np.concatenate([c[1] for c in run.force_chunks])
+    else:
+        t_raw = f_raw = np.zeros(0)
+    t_grid, f_grid = resample_force(t_raw, f_raw, interval)
+    energy_time = np.array([r[0] for r in run.energy_rows])
+    energy = np.array([r[1][: L.N_LEDGER] for r in run.energy_rows]).reshape(-1, L.N_LEDGER)
+    result = ImpactResult(
+        time_raw=t_raw,
+        force_raw=f_raw,
+        interval=interval,
+        time=t_grid,
+        force=f_grid,
+        filter_name=settings.force_filter,
+        force_filtered=apply_filter(f_grid, interval, settings.force_filter),
+        energy_time=energy_time,
+        energy=energy,
+        summary={},
+        state=state,
+    )
+    summary = impact_summary(result, body, speed)
+    errors = [
+        abs(r[1][: L.E_ERODED + 1].sum() - r[1][L.E_EXTERNAL] - r[1][L.E_INITIAL])
+        for r in run.energy_rows
+    ]
+    summary.update(
+        {
+            "end_reason": reason,
+            "max_energy_balance_error": float(
+                max(errors, default=0.0) / max(state.energy[L.E_INITIAL], 1e-300)
+            ),
+            "solver_time_s": solver_time,
+            "wall_time_s": time.perf_counter() - t_wall,
+            "element_cycles": element_cycles,
+            "ns_per_element_cycle": solver_time / max(element_cycles, 1.0) * 1e9,
+        }
+    )
+    result.summary = summary
+    return result

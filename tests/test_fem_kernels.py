@@ -1,0 +1,193 @@
+"""Element kernels: gradients against scikit-fem, objectivity, rate table, return map."""
+
+import numpy as np
+import pytest
+from numba import njit
+
+from hailfem.fem import Material, SolverSettings, build_state, make_body, yield_ratio
+from hailfem.fem.constitutive import radial_return, table_ratio
+from hailfem.fem.forces import internal_forces
+from hailfem.fem.tet import cayley_rotate, tet_gradients
+from hailfem.mesh.shapes import box_mesh
+
+
+@njit
+def _grads(p, t):
+    out = np.empty((t.shape[0], 4, 3))
+    det = np.empty(t.shape[0])
+    for e in range(t.shape[0]):
+        a, b, c, d = t[e]
+        det[e], g = tet_gradients(
+            p[a, 0],
+            p[a, 1],
+            p[a, 2],
+            p[b, 0],
+            p[b, 1],
+            p[b, 2],
+            p[c, 0],
+            p[c, 1],
+            p[c, 2],
+            p[d, 0],
+            p[d, 1],
+            p[d, 2],
+        )
+        for k in range(4):
+            for j in range(3):
+                out[e, k, j] = g[3 * k + j]
+    return det, out
+
+
+def test_gradients_and_volumes_match_scikit_fem(rng):
+    from skfem import Basis, ElementTetP1, MeshTet
+
+    p, t = box_mesh(1.0, 2.0, 0.5, 2, 3, 2)
+    p = p + 0.05 * rng.standard_normal(p.shape)  # distorted, still valid
+    mesh = MeshTet(p.T, t.T)
+    basis = Basis(mesh, ElementTetP1(), intorder=1)
+    det, g = _grads(np.ascontiguousarray(p), np.ascontiguousarray(t.astype(np.int32)))
+    np.testing.assert_allclose(np.abs(det) / 6, basis.dx[:, 0], rtol=1e-12)
+    for k in range(4):
+        np.testing.assert_allclose(
+            g[:, k, :], basis.basis[k][0].grad[:, :, 0].T, rtol=1e-9, atol=1e-12
+        )
+
+
+@njit
+def _rotate(s, w):
+    return cayley_rotate(s[0], s[1], s[2], s[3], s[4], s[5], w[0], w[1], w[2])
+
+
+def _sym(v):
+    return np.array([[v[0], v[3], v[5]], [v[3], v[1], v[4]], [v[5], v[4], v[2]]])
+
+
+def test_cayley_rotation_is_orthogonal_and_objective(rng):
+    s = rng.standard_normal(6)
+    w = 0.3 * rng.standard_normal(3)
+    r = np.array(_rotate(s, w))
+    a = 0.5 * w
+    big_a = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    q = np.linalg.solve(np.eye(3) - big_a, np.eye(3) + big_a)
+    np.testing.assert_allclose(q @ q.T, np.eye(3), atol=1e-14)
+    np.testing.assert_allclose(_sym(r), q @ _sym(s) @ q.T, atol=1e-13)
+    np.testing.assert_allclose(np.linalg.eigvalsh(_sym(r)), np.linalg.eigvalsh(_sym(s)), atol=1e-12)
+
+
+@njit
+def _ratio(rates, lr, q):
+    return np.array([table_ratio(r, lr, q) for r in rates])
+
+
+def test_rate_table_interpolates_in_log10_and_clamps():
+    ice = Material.preset()
+    lr, q = ice.table_arrays()
+    rates = np.array([1e-3, 0.1, 0.3, 1.0, 7.0, 2e2, 1e6, 1e9])
+    got = _ratio(rates, lr, q)
+    np.testing.assert_allclose(got, np.interp(np.log10(rates), lr, q), rtol=1e-14)
+    np.testing.assert_allclose(got, yield_ratio(ice, rates), rtol=1e-14)
+    assert got[0] == q[0] and got[-1] == q[-1]  # clamped
+    # halfway in log10 between two table rates is the mean of their ratios
+    mid = np.sqrt(ice.rate_table_strain_rate[2] * ice.rate_table_strain_rate[3])
+    assert _ratio(np.array([mid]), lr, q)[0] == pytest.approx(0.5 * (q[2] + q[3]), rel=1e-14)
+
+
+@njit
+def _ret(s, y, g, h):
+    return radial_return(s[0], s[1], s[2], s[3], s[4], s[5], y, g, h)
+
+
+@pytest.mark.parametrize("hardening", [0.0, 1e8])
+def test_radial_return_lands_on_yield_surface(rng, hardening):
+    g, y = 3.5e9, 5e6
+    s = rng.standard_normal(6)
+    s[:3] -= s[:3].mean()
+    s *= 3 * y / np.sqrt(1.5 * (np.sum(s[:3] ** 2) + 2 * np.sum(s[3:] ** 2)))
+    out = _ret(s, y, g, hardening)
+    new, deps, y_new = np.array(out[:6]), out[6], out[7]
+    seq = np.sqrt(1.5 * (np.sum(new[:3] ** 2) + 2 * np.sum(new[3:] ** 2)))
+    assert seq == pytest.approx(y_new, rel=1e-12)
+    assert deps == pytest.approx((3 * y - y) / (3 * g + hardening), rel=1e-12)
+    assert y_new == pytest.approx(y + hardening * deps)
+    np.testing.assert_allclose(new / np.linalg.norm(new), s / np.linalg.norm(s), atol=1e-12)
+    elastic = _ret(s * 0.2, y, g, hardening)
+    assert elastic[6] == 0.0 and np.allclose(elastic[:6], s * 0.2)
+
+
+def _block_state(material, settings=None):
+    p, t = box_mesh(0.01, 0.01, 0.01, 2, 2, 2)
+    body = make_body(p + [0, 0, 0.02], t, material.density)
+    return body, build_state(body, material, settings or SolverSettings(), np.zeros(3))
+
+
+def _forces(st, x, v, dt):
+    f = np.zeros_like(x)
+    out = internal_forces(
+        x,
+        v,
+        dt,
+        f,
+        st.conn,
+        st.vol0,
+        st.active,
+        st.n_active,
+        st.s,
+        st.sm,
+        st.eps_p,
+        st.rate,
+        st.status,
+        st.t_tens,
+        st.node_vref,
+        st.node_vcur,
+        st.node_sm,
+        st.log_rates,
+        st.ratios,
+        st.par,
+        st.ipar,
+    )
+    return f, out
+
+
+def _rotation(axis, angle):
+    axis = axis / np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+
+
+@pytest.mark.parametrize("volumetric", ["nodal", "element"])
+def test_rigid_motion_makes_no_internal_force(volumetric):
+    """Translation plus a 90 degree rotation in 200 steps: no stress, no force."""
+    mat = Material.preset().elastic()
+    body, st = _block_state(mat, SolverSettings(volumetric=volumetric))
+    x0 = body.points.copy()
+    centre = x0.mean(axis=0)
+    dt, n = 1e-7, 200
+    x_prev = x0.copy()
+    scale = mat.youngs_modulus * 1e-4 * 0.01**2  # force of a 1e-4 strain on a face
+    for i in range(1, n + 1):
+        r = _rotation(np.array([1.0, 2.0, 0.5]), np.pi / 2 * i / n)
+        x = (x0 - centre) @ r.T + centre + np.array([1e-3, -2e-3, 5e-4]) * i / n
+        v = (x - x_prev) / dt
+        f, out = _forces(st, x, v, dt)
+        x_prev = x
+        assert np.abs(f).max() < 1e-9 * scale
+    # round-off only: stresses below 1e-14 of the modulus
+    assert np.abs(st.s).max() < 1e-14 * mat.youngs_modulus
+    assert np.abs(st.sm).max() < 1e-14 * mat.youngs_modulus
+
+
+def test_prestress_rotates_with_the_body():
+    """A stress carried through a rigid rotation keeps its invariants (objectivity)."""
+    mat = Material.preset().elastic()
+    body, st = _block_state(mat)
+    st.s[:] = np.array([2e6, -1e6, -1e6, 5e5, 0.0, 3e5])
+    before = np.linalg.eigvalsh(_sym(st.s[0]))
+    x0 = body.points.copy()
+    c = x0.mean(axis=0)
+    dt, n, x_prev = 1e-7, 100, x0.copy()
+    for i in range(1, n + 1):
+        x = (x0 - c) @ _rotation(np.array([0.0, 0.0, 1.0]), np.pi / 2 * i / n).T + c
+        _forces(st, x, (x - x_prev) / dt, dt)
+        x_prev = x
+    np.testing.assert_allclose(np.linalg.eigvalsh(_sym(st.s[0])), before, rtol=1e-9)
+    # 90 degrees about z swaps xx and yy
+    assert st.s[0, 0] == pytest.approx(-1e6, rel=1e-9) and st.s[0, 1] == pytest.approx(2e6)
