@@ -324,11 +324,13 @@ def internal_forces(
         rho_e = rho0 / jac_e
         c_wave = math.sqrt((m_dil if st == ACTIVE else bulk) / rho_e)
         length = 1.0 / max_gradient_norm(g)
+        # the stable step keeps the linear term whatever the sign of tr D: switching it on
+        # only in compression made the step jump with round-off (tr D = -1e-13)
         q_visc = 0.0
-        q_speed = 0.0
+        q_speed = c_lin * c_wave
         if tr < 0.0:
             q_visc = rho_e * length * (c_quad * length * tr * tr - c_lin * c_wave * tr)
-            q_speed = c_lin * c_wave - c_quad * length * tr
+            q_speed -= c_quad * length * tr
         sm_new = smv - q_visc
         dvis = -q_visc * tr * vol_mid * dt
 

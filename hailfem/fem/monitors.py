@@ -103,9 +103,10 @@ class EnergyBalance(Monitor):
 class EndWhenDone(Monitor):
     """End once the force has been zero for a while and nothing moves towards the plane.
 
-    Nothing moves towards the plane when free particles (nodes without live
-    elements) are not falling and the connected stone's momentum points up (or it
-    rests).  A hard limit ``t_end`` applies regardless.
+    Nothing moves towards the plane when the downward momentum of all nodes above
+    it is below 2 % of the stone's initial momentum (vibrations of a stone that
+    rebounds, or a few drifting particles, do not hold a finished run).  A hard limit
+    ``t_end`` applies regardless.
     """
 
     def __init__(self, quiet_time: float):
@@ -128,13 +129,10 @@ class EndWhenDone(Monitor):
             self.zero_since = t
         if t - self.zero_since < self.quiet_time:
             return None
-        connected = np.zeros(len(st.m), dtype=bool)
-        connected[st.conn[st.active[: st.n_active]].ravel()] = True
-        free = ~connected
-        falling = free & (st.v[:, 2] < -0.01 * run.speed) & (st.x[:, 2] > 0.0)
-        if falling.any():
-            return None
-        if (~free).any() and float(np.sum(st.m[~free] * st.v[~free, 2])) < 0.0:
+        # what still falls: downward momentum of everything above the plane
+        above = st.x[:, 2] > 0.0
+        falling = float(np.sum(st.m[above] * np.minimum(st.v[above, 2], 0.0)))
+        if falling < -0.02 * float(st.m.sum()) * run.speed:
             return None
         return "force zero and nothing moving towards the plane"
 

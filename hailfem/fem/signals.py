@@ -15,6 +15,7 @@ from __future__ import annotations
 import re
 
 import numpy as np
+from numba import njit
 
 from hailfem.errors import UsageError
 
@@ -22,6 +23,9 @@ __all__ = [
     "parse_filter",
     "check_filter",
     "apply_filter",
+    "butterworth_sos",
+    "cfc_sos",
+    "filtfilt_sos",
     "resample_force",
     "cumulative_impulse",
 ]
@@ -52,7 +56,7 @@ def check_filter(name: str, interval: float) -> None:
     """Raise :class:`UsageError` unless ``name`` can filter a signal sampled at ``interval``."""
     kind, p = parse_filter(name)
     nyquist = 0.5 / interval
-    cutoff = {"butter": p[1] * 1e3 if p else 0, "cfc": 2.0775 * p[0] if p else 0}.get(kind, 0)
+    cutoff = p[1] * 1e3 if kind == "butter" else 2.0775 * p[0] if kind == "cfc" else 0.0
     if cutoff >= nyquist:
         raise UsageError(
             f"force filter {name}: its cut-off {cutoff / 1e3:g} kHz must be below "
@@ -87,36 +91,82 @@ def resample_force(
     return edges[:-1] + interval / 2, np.diff(impulse) / interval
 
 
-def _cfc(x: np.ndarray, dt: float, cfc: float) -> np.ndarray:
-    # SAE J211-1 (2014) Appendix C digital filter, applied forwards then backwards
-    wd = 2 * np.pi * cfc * 2.0775
-    wa = np.sin(wd * dt / 2) / np.cos(wd * dt / 2)
-    a0 = wa**2 / (1 + np.sqrt(2) * wa + wa**2)
-    a1, a2 = 2 * a0, a0
-    b1 = -2 * (wa**2 - 1) / (1 + np.sqrt(2) * wa + wa**2)
-    b2 = (-1 + np.sqrt(2) * wa - wa**2) / (1 + np.sqrt(2) * wa + wa**2)
-    from scipy.signal import filtfilt
+def butterworth_sos(order: int, cutoff_hz: float, interval: float) -> np.ndarray:
+    """Digital Butterworth low-pass as second-order sections, shape ``(ceil(order/2), 6)``.
 
-    return filtfilt([a0, a1, a2], [1.0, -b1, -b2], x, padtype="constant")
+    Analog poles on the unit circle, pre-warped cut-off, bilinear transform, zeros at
+    z = -1 and unit gain at DC: the design of ``scipy.signal.butter(..., output="sos")``
+    without importing scipy.signal (1.2 s at start-up).
+    """
+    fs = 1.0 / interval
+    warped = 2.0 * fs * np.tan(np.pi * cutoff_hz / fs)
+    k = np.arange(order)
+    poles_s = warped * np.exp(1j * np.pi * (2 * k + order + 1) / (2 * order))
+    poles_z = (1 + poles_s / (2 * fs)) / (1 - poles_s / (2 * fs))
+    upper = poles_z[poles_z.imag > 1e-12]
+    real = poles_z[np.abs(poles_z.imag) <= 1e-12].real
+    sections = []
+    for p in upper:
+        a = np.array([1.0, -2.0 * p.real, abs(p) ** 2])
+        sections.append(np.r_[np.array([1.0, 2.0, 1.0]) * a.sum() / 4.0, a])
+    for r in real:
+        a = np.array([1.0, -r, 0.0])
+        sections.append(np.r_[np.array([1.0, 1.0, 0.0]) * a.sum() / 2.0, a])
+    return np.array(sections)
+
+
+def cfc_sos(cfc: float, interval: float) -> np.ndarray:
+    """SAE J211-1 Appendix C channel-class filter as one section (applied both ways)."""
+    wd = 2 * np.pi * cfc * 2.0775
+    wa = np.sin(wd * interval / 2) / np.cos(wd * interval / 2)
+    den = 1 + np.sqrt(2) * wa + wa**2
+    a0 = wa**2 / den
+    b1 = -2 * (wa**2 - 1) / den
+    b2 = (-1 + np.sqrt(2) * wa - wa**2) / den
+    return np.array([[a0, 2 * a0, a0, 1.0, -b1, -b2]])
+
+
+@njit(cache=True)
+def _sos_forward(sos, x):
+    y = x.copy()
+    for s in range(sos.shape[0]):
+        b0, b1, b2, _, a1, a2 = sos[s]
+        z1 = z2 = 0.0
+        for i in range(y.size):
+            xi = y[i]
+            yi = b0 * xi + z1
+            z1 = b1 * xi - a1 * yi + z2
+            z2 = b2 * xi - a2 * yi
+            y[i] = yi
+    return y
+
+
+def filtfilt_sos(sos: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Forward then backward through the sections from rest (zero phase, squared gain)."""
+    return _sos_forward(sos, _sos_forward(sos, np.ascontiguousarray(x, dtype=float))[::-1])[::-1]
 
 
 def apply_filter(force: np.ndarray, interval: float, name: str) -> np.ndarray:
-    """Filter a uniformly sampled force (sample spacing ``interval`` s) by name."""
+    """Filter a uniformly sampled force (sample spacing ``interval`` s) by name.
+
+    The force is zero before contact and after it, so the signal is padded with zeros
+    and filtered from rest: no edge transients.
+    """
     kind, p = parse_filter(name)
     x = np.asarray(force, dtype=float)
     if kind == "raw" or x.size < 4:
         return x.copy()
-    # pad with zeros (the force is zero before contact and after it), so edges do not ring
     pad = np.zeros(max(64, x.size // 4))
     xp = np.concatenate([pad, x, pad])
     if kind == "mean":
         w = max(int(round(p[0] * 1e-6 / interval)), 1)
         y = np.convolve(xp, np.ones(w) / w, mode="same")
-    elif kind == "butter":
-        from scipy.signal import butter, sosfiltfilt
-
-        check_filter(name, interval)
-        y = sosfiltfilt(butter(int(p[0]), p[1] * 1e3 * 2 * interval, output="sos"), xp)
     else:
-        y = _cfc(xp, interval, p[0])
+        check_filter(name, interval)
+        sos = (
+            butterworth_sos(int(p[0]), p[1] * 1e3, interval)
+            if kind == "butter"
+            else cfc_sos(p[0], interval)
+        )
+        y = filtfilt_sos(sos, xp)
     return y[pad.size : pad.size + x.size]

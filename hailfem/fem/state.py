@@ -40,12 +40,14 @@ def contact_step_factor(damping_ratio: float) -> float:
     return float(min(linear, 1.0 / (2.0 * z))) if z > 0 else float(linear)
 
 
-def reference_time_step(body: Body, material: Material) -> float:
-    """Stable step of the undeformed mesh: smallest altitude / dilatational wave speed (s)."""
+def reference_time_step(body: Body, material: Material, linear_viscosity: float = 0.0) -> float:
+    """Stable step of the undeformed mesh (s): smallest altitude over the dilatational wave
+    speed, reduced for the linear bulk viscosity as in the element loop."""
     alt = tet_min_altitudes(body.points, body.tets)
     rho = body.density
     c = np.sqrt((material.bulk_modulus + 4 * material.shear_modulus / 3) / rho)
-    return float(alt.min() / c)
+    q = linear_viscosity * c
+    return float(alt.min() / (q + np.sqrt(q * q + c * c)))
 
 
 @dataclass
@@ -146,7 +148,7 @@ def build_state(
     for bit, axis in ((1, 0), (2, 1), (4, 2)):
         v[(body.fix & bit) != 0, axis] = 0.0
 
-    dt_ref = reference_time_step(body, material)
+    dt_ref = reference_time_step(body, material, settings.bulk_viscosity_linear)
     kappa, zeta = settings.penalty_scale, settings.contact_damping
     par = np.zeros(L.N_PAR)
     par[L.BULK] = material.bulk_modulus

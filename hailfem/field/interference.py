@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize, stats
+from scipy import optimize
 
 from hailfem.field.arrival import contact_times
 from hailfem.field.model import Field
@@ -32,6 +32,8 @@ def clopper_pearson(k: int, n: int, confidence: float = 0.95) -> tuple[float, fl
     """Exact binomial confidence interval of a proportion ``k / n``."""
     if n == 0:
         return (0.0, 1.0)
+    from scipy import stats  # imported here: scipy.stats costs 0.5 s at start-up
+
     alpha = 1.0 - confidence
     lo = 0.0 if k == 0 else float(stats.beta.ppf(alpha / 2, k, n - k + 1))
     hi = 1.0 if k == n else float(stats.beta.ppf(1 - alpha / 2, k + 1, n - k))

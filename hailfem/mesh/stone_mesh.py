@@ -57,9 +57,11 @@ def read_stone_mesh(
     path: str | os.PathLike, spec: MeshSpec, min_altitude_ratio: float
 ) -> StoneMesh:
     """Read a normalised (g1 = 1) mesh file and scale it to ``spec.major``."""
-    from skfem import MeshTet
+    import meshio
+    from skfem.io.meshio import from_meshio
 
-    mesh = MeshTet.load(str(Path(path)))
+    # name the format: for .msh meshio tries ANSYS first and prints its failure
+    mesh = from_meshio(meshio.read(str(Path(path)), file_format="gmsh"))
     mesh = mesh.scaled(spec.major)
     points = np.ascontiguousarray(mesh.p.T)
     tets = np.ascontiguousarray(mesh.t.T.astype(np.int64))

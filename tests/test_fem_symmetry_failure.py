@@ -1,0 +1,144 @@
+"""Mirror models against full ones on the same discretisation; failure keeps mass and
+delivers momentum; instabilities stop with a message saying where."""
+
+import numpy as np
+import pytest
+
+from hailfem.errors import SimulationError
+from hailfem.fem import FIX_X, FIX_Y, Material, SolverSettings, apply_filter, make_body, simulate
+from hailfem.mesh import MeshSpec, mesh_stone
+from hailfem.stone import StoneSpec, simulate_stone
+
+
+@pytest.fixture(scope="module")
+def quarter_sphere():
+    m = mesh_stone(MeshSpec(0.02, 0.02, size_factor=8, symmetry="quarter"))
+    points = m.points.copy()
+    points[np.abs(points) < 1e-12] = 0.0  # gmsh leaves 1e-18 on the cut planes
+    return points, m.tets
+
+
+def mirror(points, tets, axis):
+    """Join a mesh with its mirror image in the plane ``x[axis] = 0``, merging the plane's
+    nodes exactly (scikit-fem's ``+`` rounds coordinates to 8 decimals)."""
+    q = points.copy()
+    q[:, axis] = -q[:, axis] + 0.0  # + 0.0 turns -0.0 into 0.0
+    both = np.vstack([points, q])
+    uniq, inverse = np.unique(both, axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    t = np.vstack([tets, tets + len(points)])
+    return uniq, inverse[t]
+
+
+def _body(mesh, fraction, material):
+    p = mesh[0].copy()
+    p[:, 2] -= p[:, 2].min()
+    tol = 1e-9
+    fix = np.zeros(len(p), dtype=np.uint8)
+    if fraction <= 0.5:
+        fix[np.abs(p[:, 0]) < tol] |= FIX_X
+    if fraction <= 0.25:
+        fix[np.abs(p[:, 1]) < tol] |= FIX_Y
+    return make_body(p, mesh[1], material.density, fix=fix, mass_fraction=fraction)
+
+
+@pytest.mark.parametrize("failure", ["none", "fail"])
+def test_half_and_quarter_models_equal_the_full_model(quarter_sphere, failure):
+    """The full and half meshes are the quarter mirrored, so the three discretise the same
+    body: their force histories agree to round-off (1e-6 of the peak) for the first 60 us;
+    later, round-off grows through plastic flow and failure decisions, and peak and impulse
+    still agree to 0.2 %."""
+    mat = Material.preset()
+    q = quarter_sphere
+    half = mirror(*q, axis=1)
+    meshes = {0.25: q, 0.5: half, 1.0: mirror(*half, axis=0)}
+    s = SolverSettings(failure=failure, force_filter="raw")
+    runs = {}
+    for frac, mesh in meshes.items():
+        body = _body(mesh, frac, mat)
+        runs[frac] = simulate(body, mat, s, np.array([0.0, 0.0, -50.0]), time_scale=0.02 / 50)
+    full = runs[1.0]
+    for frac in (0.5, 0.25):
+        r = runs[frac]
+        np.testing.assert_allclose(
+            r.force[:60], full.force[:60], rtol=0, atol=1e-6 * full.force.max()
+        )
+        assert r.force.max() == pytest.approx(full.force.max(), rel=2e-3)
+        assert r.summary["impulse_Ns"] == pytest.approx(full.summary["impulse_Ns"], rel=2e-3)
+        assert r.summary["mass_kg"] == pytest.approx(full.summary["mass_kg"], rel=1e-12)
+
+
+@pytest.fixture(scope="module")
+def tippmann_runs():
+    runs = {}
+    for failure in ("erode", "fail", "none"):
+        spec = StoneSpec(
+            g1=0.0508,
+            speed=60.6,
+            size_factor=8,
+            settings=SolverSettings(failure=failure, distortion_erosion=0.3),
+        )
+        runs[failure] = simulate_stone(spec)
+    return runs
+
+
+@pytest.mark.parametrize("failure", ["erode", "fail", "none"])
+def test_failure_keeps_mass_and_impulse_is_momentum_change(tippmann_runs, failure):
+    r = tippmann_runs[failure]
+    st, body_mass = r.impact.state, r.summary["mass_kg"] * r.summary["model_fraction"]
+    assert st.m.sum() == pytest.approx(body_mass, rel=1e-13)  # no node ever loses mass
+    p_final = float(np.sum(st.m * st.v[:, 2])) / r.summary["model_fraction"]
+    p_initial = -r.summary["mass_kg"] * 60.6
+    # impulse of the target force = momentum change of the stone (to the resampling)
+    assert r.summary["impulse_Ns"] == pytest.approx(p_final - p_initial, rel=2e-3)
+
+
+def test_mass_is_the_exact_spheroids(tippmann_runs):
+    r = tippmann_runs["none"]
+    exact = Material.preset().density * np.pi / 6 * 0.0508**3
+    assert r.summary["mass_kg"] == pytest.approx(exact, rel=1e-12)
+
+
+def test_erosion_erodes_and_crushing_crushes(tippmann_runs):
+    assert tippmann_runs["erode"].summary["eroded_fraction"] > 0.9
+    s = tippmann_runs["fail"].summary  # crushed elements stay until they distort too far
+    assert s["failed_fraction"] > 0.01 and s["failed_fraction"] + s["eroded_fraction"] > 0.9
+    assert tippmann_runs["none"].summary["eroded_fraction"] == 0.0
+    # eroding removes load-bearing ice: the 50 us mean peak falls towards the dust jet
+    # (single-node spikes of this coarse mesh make shorter averages noisy); impulse stays
+    # m v because the debris stops on the plane
+    pk = {
+        k: apply_filter(v.impact.force, v.impact.interval, "mean50us").max()
+        for k, v in tippmann_runs.items()
+    }
+    assert pk["erode"] < 0.5 * pk["none"]
+    assert tippmann_runs["erode"].summary["impulse_over_momentum"] == pytest.approx(1, abs=0.01)
+    for r in tippmann_runs.values():
+        assert r.summary["max_energy_balance_error"] < 0.01
+    for failure in ("erode", "none"):
+        assert tippmann_runs[failure].summary["end_reason"] != "time limit"
+
+
+def test_unstable_step_stops_with_a_message_saying_where():
+    spec = StoneSpec(
+        g1=0.01,
+        speed=50.0,
+        size_factor=6,
+        material=Material.preset().elastic(),
+        settings=SolverSettings(safety_factor=1.9, force_filter="raw"),
+    )
+    with pytest.raises(SimulationError, match=r"at step \d+, t = .* ms.*element"):
+        simulate_stone(spec)
+
+
+def test_collapsing_element_without_erosion_stops_cleanly():
+    """No failure and no erosion at 300 m/s: the crushed mesh cannot go on; the run stops
+    naming the element instead of producing garbage."""
+    spec = StoneSpec(
+        g1=0.01,
+        speed=300.0,
+        size_factor=6,
+        settings=SolverSettings(failure="none", min_step_ratio=0.05),
+    )
+    with pytest.raises(SimulationError, match=r"element \d+ at .* mm"):
+        simulate_stone(spec)
