@@ -10,6 +10,8 @@ import numpy as np
 
 from hailfem.atomic import atomic_write_text
 from hailfem.cli.args import integer, number
+from hailfem.cli.run_options import add_run_options
+from hailfem.cli.solver_options import add_solver_options
 from hailfem.field import (
     COUNT_LAWS,
     Domain,
@@ -218,6 +220,80 @@ def _stats(a: argparse.Namespace) -> int:
     return 0
 
 
+def _run(a: argparse.Namespace) -> int:
+    from hailfem.cli.run_options import executor_from_args, template_from_args
+    from hailfem.run import (
+        ResultStore,
+        claim_output_dir,
+        make_executor,
+        run_field,
+        write_field_outputs,
+    )
+
+    fld = field_from_arg(a.file)
+    frame = a.frame_interval * 1e-6 if a.paraview else None
+    template = template_from_args(a, frame)
+    out = Path(a.out or f"hailfem-{fld.name}")
+    claim_output_dir(out, fld, template)
+    store = ResultStore(a.store)
+    with make_executor(**executor_from_args(a)) as ex:
+        run = run_field(
+            fld,
+            template,
+            ex,
+            store,
+            progress=None if a.progress else False,
+            frames_root=out / "paraview" / "stones" if a.paraview else None,
+        )
+    summary = write_field_outputs(run, out, a.grid_csv * 1e-6 if a.grid_csv else None)
+    if a.paraview:
+        from hailfem.scene import write_field_scene, write_frames_index
+
+        write_field_scene(fld, out / "paraview")
+        write_frames_index(
+            out / "paraview" / "frames.pvd",
+            [
+                (i, float(run.arrival[i]), out / "paraview" / "stones" / k / "stone.pvd")
+                for i, k in enumerate(run.keys)
+            ],
+        )
+    _print_run(summary, out)
+    return 0
+
+
+def _print_run(s: dict, out: Path) -> None:
+    filt = s["filter"]
+    print(f"field {s['field']}: {s['n_stones']} stones")
+    print(
+        f"{'#':>3} {'g1 mm':>6} {'g2 mm':>6} {'tilt':>5} {'arrival ms':>10} "
+        f"{'peak kN':>8} {'raw kN':>8} {'I/mv':>5} {'model':>7}"
+    )
+    for st in s["stones"]:
+        pk = st["peak_force_kN"]
+        print(
+            f"{st['index']:>3} {st['g1_mm']:6.2f} {st['g2_mm']:6.2f} {st['tilt_deg']:5.1f} "
+            f"{st['arrival_ms']:10.3f} {pk[filt]:8.3f} {pk['raw']:8.3f} "
+            f"{st['impulse_over_momentum']:5.2f} {st['symmetry']:>7}"
+        )
+    p = s["peak_force_kN"].get(filt) or {}
+    if p.get("max") is not None:
+        print(
+            f"peak force ({filt}): max {p['max']:.3f} kN, min {p['min']:.3f} kN, "
+            f"mean {p['mean']:.3f} kN"
+        )
+    print(
+        f"mean interval {s['mean_interval_ms']:.2f} ms (E(dt) {s['expected_interval_ms']:.2f} "
+        f"ms); overlapping impacts: {len(s['overlapping_impacts'])}"
+    )
+    w = s["work"]
+    print(
+        f"work: {w['stones']} stones, {w['unique_stone_keys']} distinct, "
+        f"{w['keys_run_now']} run now, {w['keys_from_cache']} from the cache; "
+        f"{s['wall_time_s']:.1f} s"
+    )
+    print(f"wrote {out}/summary.json, field_force.png, stones/*.csv, field.json")
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``field`` and its sub-commands."""
     fp = sub.add_parser("field", help="make, inspect, summarise and run hail fields")
@@ -271,3 +347,37 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", default="field-stats", help="output folder (default field-stats)")
     p.set_defaults(func=_stats)
+
+    p = fs.add_parser(
+        "run",
+        help="simulate every stone of a field and stitch the loads",
+        description="Run every stone of FIELD (default: the paper's S0) through "
+        "the FE solver and stitch their forces into the field's load "
+        "history. Stones are cached by what their force depends on, so "
+        "an interrupted run resumes and identical stones run once. "
+        "Times in microseconds on the command line; results in ms "
+        "and kN.",
+    )
+    p.add_argument("file", nargs="?", help="field .json or .csv (default: the paper's S0)")
+    p.add_argument("--out", default=None, help="output folder (default hailfem-NAME)")
+    p.add_argument(
+        "--grid-csv",
+        type=number(0.001, 1e6, low_open=True, unit="us"),
+        metavar="US",
+        default=None,
+        help="also write field_force.csv on a uniform grid of US microseconds",
+    )
+    p.add_argument(
+        "--paraview",
+        action="store_true",
+        help="write the field scene and every stone's deformation series",
+    )
+    p.add_argument(
+        "--frame-interval",
+        type=number(0.001, 1e6, unit="us"),
+        default=10.0,
+        help="ParaView frame interval in microseconds (default 10)",
+    )
+    add_run_options(p)
+    add_solver_options(p)
+    p.set_defaults(func=_run)

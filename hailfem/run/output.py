@@ -1,0 +1,144 @@
+"""A field run on disk: summary JSON, per-stone CSVs, the field history and its plot."""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from hailfem.atomic import atomic_write_text
+from hailfem.errors import UsageError
+from hailfem.field.io import field_to_dict, save_field
+from hailfem.run.field_run import FieldRun, field_run_summary
+from hailfem.stone.spec import StoneSpec
+
+__all__ = ["claim_output_dir", "write_field_outputs", "plot_field_history", "MANIFEST"]
+
+MANIFEST = "hailfem-field-run.json"
+
+
+def _digest(obj) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def claim_output_dir(out: Path, fld, template: StoneSpec) -> None:
+    """Make ``out`` this run's folder, or refuse if it holds another field's results."""
+    mine = {
+        "field": _digest({k: v for k, v in field_to_dict(fld).items() if k != "name"}),
+        "options": _digest(
+            {
+                k: v
+                for k, v in template.key_dict().items()
+                if k not in ("g1_um", "g2_um", "tilt_mdeg", "speed_mm_per_s", "tangential_mm_per_s")
+            }
+        ),
+        "name": fld.name,
+    }
+    m = out / MANIFEST
+    if m.exists():
+        try:
+            theirs = json.loads(m.read_text())
+        except (OSError, json.JSONDecodeError):
+            raise UsageError(f"{out}: unreadable {MANIFEST}; choose another --out") from None
+        for what in ("field", "options"):
+            if theirs.get(what) != mine[what]:
+                raise UsageError(
+                    f"{out} holds the results of another "
+                    f"{'field' if what == 'field' else 'set of solver options'} "
+                    f"({theirs.get('name')!r}); nothing was overwritten: choose "
+                    "another --out"
+                )
+    elif out.exists() and any(out.iterdir()):
+        raise UsageError(
+            f"{out} is not empty and holds no hailfem field run; nothing was "
+            "overwritten: choose another --out"
+        )
+    atomic_write_text(m, json.dumps(mine, indent=1) + "\n")
+
+
+def _stone_csv(run: FieldRun, i: int) -> str:
+    rec = run.records[run.keys[i]]
+    t = run.arrival[i] + (np.arange(len(rec.force)) + 0.5) * rec.interval
+    buf = io.StringIO()
+    buf.write(
+        f"# stone {i} of field {run.field.name}: arrival {run.arrival[i] * 1e3:.6f} ms, "
+        f"key {rec.key}\n"
+    )
+    buf.write(f"t_field_ms,F_kN,F_{rec.filter_name}_kN\n")
+    np.savetxt(
+        buf, np.c_[t * 1e3, rec.force * 1e-3, rec.filtered * 1e-3], delimiter=",", fmt="%.9g"
+    )
+    return buf.getvalue()
+
+
+def plot_field_history(run: FieldRun, path: str | os.PathLike) -> Path:
+    """The field's force history with each stone's peak marked (the paper's Fig. 6a)."""
+    from hailfem.plots import new_figure, save_figure
+
+    h = run.history
+    fig, (ax, zoom) = new_figure(2, 1, figsize=(9, 7))
+    for seg in h.segments:
+        t = seg.start + (np.arange(len(seg.filtered)) + 0.5) * seg.interval
+        ax.plot(t * 1e3, seg.filtered * 1e-3, lw=1.0, color="C0")
+        k = int(np.argmax(seg.filtered))
+        ax.annotate(
+            f"{seg.stone}",
+            (t[k] * 1e3, seg.filtered[k] * 1e-3),
+            textcoords="offset points",
+            xytext=(0, 4),
+            ha="center",
+            fontsize=8,
+        )
+    ax.set(
+        xlabel="time (ms)",
+        ylabel=f"force on target (kN, {h.filter_name})",
+        title=f"field {run.field.name}: {run.field.n_stones} stones, "
+        f"{run.field.domain.height:g} m fall",
+    )
+    ax.set_xlim(
+        0,
+        max(
+            run.field.domain.height / max(run.specs[0].speed, 1e-9) * 1e3 if run.specs else 1.0,
+            h.span[1] * 1e3,
+        ),
+    )
+    ax.set_ylim(bottom=0)
+    for seg in h.segments:
+        t = (np.arange(len(seg.force)) + 0.5) * seg.interval
+        zoom.plot(t * 1e3, seg.filtered * 1e-3, lw=1.2, label=f"stone {seg.stone}")
+    zoom.set(
+        xlabel="time from first contact (ms)",
+        ylabel="force (kN)",
+        title="each impact from its first contact",
+    )
+    if len(h.segments) <= 12:
+        zoom.legend(fontsize=8, ncol=2)
+    return save_figure(fig, path)
+
+
+def write_field_outputs(
+    run: FieldRun, out: Path, grid_interval: float | None = None, plot: bool = True
+) -> dict:
+    """Write the run's files; returns the summary."""
+    summary = field_run_summary(run)
+    save_field(run.field, out / "field.json")
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, default=float) + "\n")
+    for i in range(run.field.n_stones):
+        atomic_write_text(out / "stones" / f"stone_{i:04d}.csv", _stone_csv(run, i))
+    if grid_interval:
+        t, f = run.history.on_grid(grid_interval)
+        _, ff = run.history.on_grid(grid_interval, filtered=True)
+        buf = io.StringIO()
+        buf.write(
+            f"# field {run.field.name}: bin means over {grid_interval * 1e6:g} us, summed "
+            f"over stones\nt_ms,F_kN,F_{run.history.filter_name}_kN\n"
+        )
+        np.savetxt(buf, np.c_[t * 1e3, f * 1e-3, ff * 1e-3], delimiter=",", fmt="%.9g")
+        atomic_write_text(out / "field_force.csv", buf.getvalue())
+    if plot:
+        plot_field_history(run, out / "field_force.png")
+    return summary

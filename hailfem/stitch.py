@@ -1,0 +1,80 @@
+"""Stage 3: a field's force history from its stones' histories (SPEC section 3).
+
+Each stone's history (bin means from its first contact) is shifted to its arrival
+time and the histories are summed; they rarely overlap, so the field history is
+kept sparse, one segment per stone, and put on a uniform grid only on request
+(impulse-conserving: the cumulative impulse is interpolated, overlapping impacts
+add).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Segment", "FieldHistory"]
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One stone's force from ``start`` (s): bin means (N) over ``interval`` (s)."""
+
+    stone: int
+    start: float
+    interval: float
+    force: np.ndarray
+    filtered: np.ndarray
+
+    @property
+    def end(self) -> float:
+        return self.start + self.interval * len(self.force)
+
+
+@dataclass(frozen=True)
+class FieldHistory:
+    """The field's force on the target as a sum of stone segments."""
+
+    segments: tuple[Segment, ...]
+    filter_name: str
+
+    @property
+    def span(self) -> tuple[float, float]:
+        if not self.segments:
+            return 0.0, 0.0
+        return min(s.start for s in self.segments), max(s.end for s in self.segments)
+
+    def on_grid(
+        self, interval: float, start: float = 0.0, end: float | None = None, filtered: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(t, F)``: bin centres and summed bin-mean force on a uniform grid (s, N)."""
+        end = self.span[1] if end is None else end
+        n = max(int(np.ceil((end - start) / interval - 1e-9)), 1)
+        edges = start + interval * np.arange(n + 1)
+        total = np.zeros(n)
+        for s in self.segments:
+            values = s.filtered if filtered else s.force
+            own = s.start + s.interval * np.arange(len(values) + 1)
+            impulse = np.concatenate([[0.0], np.cumsum(values) * s.interval])
+            k0 = max(int(np.floor((s.start - start) / interval)), 0)
+            k1 = min(int(np.ceil((s.end - start) / interval)) + 1, n + 1)
+            if k1 <= k0:
+                continue
+            e = edges[k0:k1]
+            total[k0 : k1 - 1] += np.diff(np.interp(e, own, impulse)) / interval
+        return edges[:-1] + interval / 2, total
+
+    def impulse(self) -> float:
+        """Total impulse (N s)."""
+        return float(sum(np.sum(s.force) * s.interval for s in self.segments))
+
+    def overlapping_pairs(self) -> list[tuple[int, int]]:
+        """Stones whose force histories overlap in time."""
+        segs = sorted(self.segments, key=lambda s: s.start)
+        pairs = []
+        for i, a in enumerate(segs):
+            for b in segs[i + 1 :]:
+                if b.start >= a.end:
+                    break
+                pairs.append((a.stone, b.stone))
+        return pairs
