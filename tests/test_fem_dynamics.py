@@ -80,7 +80,11 @@ def _debris_impact(contact, damping):
     rng = np.random.default_rng(0)
     body = make_body(p + [0, 0, 1e-4] + 1e-5 * rng.random(p.shape), t, mat.density)
     s = SolverSettings(
-        contact=contact, contact_damping=damping, failure="erode", end_time_factor=3.0
+        contact=contact,
+        contact_damping=damping,
+        failure="erode",
+        failure_delay=0.0,
+        end_time_factor=3.0,
     )
     # the block starts expanding: every element is in tension and erodes in step one
     v = np.array([0.0, 0.0, -50.0]) + 100.0 * (body.points - body.points.mean(axis=0))

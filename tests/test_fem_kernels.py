@@ -136,6 +136,7 @@ def _forces(st, x, v, dt):
         st.rate,
         st.status,
         st.t_tens,
+        st.j_fail,
         st.node_vref,
         st.node_vcur,
         st.node_sm,

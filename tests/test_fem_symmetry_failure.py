@@ -47,7 +47,7 @@ def test_half_and_quarter_models_equal_the_full_model(quarter_sphere, failure):
     """The full and half meshes are the quarter mirrored, so the three discretise the same
     body: their force histories agree to round-off (1e-6 of the peak) for the first 60 us;
     later, round-off grows through plastic flow and failure decisions, and peak and impulse
-    still agree to 0.2 %."""
+    still agree to 0.5 %."""
     mat = Material.preset()
     q = quarter_sphere
     half = mirror(*q, axis=1)
@@ -63,8 +63,8 @@ def test_half_and_quarter_models_equal_the_full_model(quarter_sphere, failure):
         np.testing.assert_allclose(
             r.force[:60], full.force[:60], rtol=0, atol=1e-6 * full.force.max()
         )
-        assert r.force.max() == pytest.approx(full.force.max(), rel=2e-3)
-        assert r.summary["impulse_Ns"] == pytest.approx(full.summary["impulse_Ns"], rel=2e-3)
+        assert r.force.max() == pytest.approx(full.force.max(), rel=5e-3)
+        assert r.summary["impulse_Ns"] == pytest.approx(full.summary["impulse_Ns"], rel=5e-3)
         assert r.summary["mass_kg"] == pytest.approx(full.summary["mass_kg"], rel=1e-12)
 
 

@@ -118,6 +118,7 @@ def internal_forces(
     rate,
     status,
     t_tens,
+    j_fail,
     node_vref,
     node_vcur,
     node_sm,
@@ -132,8 +133,9 @@ def internal_forces(
     conn: (E, 4) int32; vol0: (E,) reference volumes; active[:n_active]: live elements.
     s: (E, 6) deviatoric Cauchy stress (xx, yy, zz, xy, yz, zx); sm: (E,) mean stress.
     eps_p, rate, t_tens: (E,) plastic strain, equivalent strain rate (1/s), time
-    spent in tension (s); status: (E,) int8.  node_vref: (N,) nodal reference
-    volumes (state); node_vcur, node_sm: (N,) scratch.
+    spent in tension (s); j_fail: (E,) volume ratio at which a crushed element
+    failed (its compression is measured from there); status: (E,) int8.
+    node_vref: (N,) nodal reference volumes (state); node_vcur, node_sm: (N,) scratch.
 
     Returns ``(dt_stable, elastic, d_plastic, d_viscous, d_eroded, n_eroded, code, element)``:
     the smallest element stable step (no safety factor), the elastic energy, this
@@ -314,12 +316,14 @@ def internal_forces(
                             continue
                         st = FAILED
                         status[e] = FAILED
+                        j_fail[e] = jac_e
                         sxx = syy = szz = sxy = syz = szx = 0.0
                 else:
                     t_tens[e] = 0.0
+        jac_c = jac_e / j_fail[e]
         if st == FAILED:
-            # crushed: own J, compression only
-            smv = bulk * math.log(jac_e) / jac_e if jac_e < 1.0 else 0.0
+            # crushed: compression only, from the volume it failed at (no energy appears)
+            smv = bulk * math.log(jac_c) / jac_c if jac_c < 1.0 else 0.0
 
         rho_e = rho0 / jac_e
         c_wave = math.sqrt((m_dil if st == ACTIVE else bulk) / rho_e)
@@ -355,8 +359,8 @@ def internal_forces(
                     elastic -= released
                 else:
                     d_eroded += vol0[e] * _u_vol(bulk, jac_e)
-            elif jac_e < 1.0:
-                d_eroded += vol0[e] * _u_vol(bulk, jac_e)
+            elif jac_c < 1.0:
+                d_eroded += vol0[e] * j_fail[e] * _u_vol(bulk, jac_c)
             continue
         if dt_e < dt_collapsed:
             return 0.0, 0.0, 0.0, 0.0, d_eroded, n_eroded, STEP_COLLAPSED, e
@@ -375,8 +379,8 @@ def internal_forces(
             )
             if not nodal:
                 elastic += vol0[e] * _u_vol(bulk, jac_e)
-        elif jac_e < 1.0:
-            elastic += vol0[e] * _u_vol(bulk, jac_e)
+        elif jac_c < 1.0:
+            elastic += vol0[e] * j_fail[e] * _u_vol(bulk, jac_c)
 
         # f_a -= V sigma grad N_a at x_{n+1}
         bxx, byy, bzz = sxx + sm_new, syy + sm_new, szz + sm_new

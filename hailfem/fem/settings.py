@@ -23,7 +23,11 @@ class SolverSettings:
         strength, compressive pressure kept, like crushed ice) or ``none``.
     failure_delay
         Seconds the hydrostatic tension must stay above the failure pressure before
-        the element fails (0: the first step it does).
+        the element fails (0: the first step it does, the design card's criterion).
+        The default 3 us outlasts the tension that rings through elements next to a
+        contact for 10-40 steps (1-2 us at k = 20 for field stones), so failure is
+        decided by the stress field rather than by numerical noise; see
+        ``validation/tippmann2013`` for its effect.
     distortion_erosion
         Erode an element (any mode but ``none``) whose stable step falls below this
         fraction of the mesh's initial step, or that inverts.
@@ -60,7 +64,7 @@ class SolverSettings:
     """
 
     failure: str = "erode"
-    failure_delay: float = 0.0
+    failure_delay: float = 3e-6
     distortion_erosion: float = 0.05
     min_step_ratio: float = 0.01
     safety_factor: float = 0.9

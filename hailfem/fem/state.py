@@ -57,7 +57,7 @@ class SolverState:
     Nodal: x, v, f, fc (N, 3) position (m), velocity (m/s, at the half step), force
     and contact force (N); m (N,) kg; fix (N,) uint8; node_vref, node_vcur, node_sm
     (N,) scratch.  Element: conn (E, 4) int32; vol0 (E,); s (E, 6) deviatoric
-    stress and sm (E,) mean stress (Pa); eps_p, rate, e_el, t_tens (E,); status (E,)
+    stress and sm (E,) mean stress (Pa); eps_p, rate, t_tens, j_fail (E,); status (E,)
     int8; active (E,) int32 with n_active_box[0] live.  Scalars: par, ipar, clock,
     energy, info (see :mod:`hailfem.fem.layout`); log_rates, ratios: rate table.
     """
@@ -78,6 +78,7 @@ class SolverState:
     rate: np.ndarray
     status: np.ndarray
     t_tens: np.ndarray
+    j_fail: np.ndarray
     node_vref: np.ndarray
     node_vcur: np.ndarray
     node_sm: np.ndarray
@@ -108,6 +109,7 @@ class SolverState:
             self.rate,
             self.status,
             self.t_tens,
+            self.j_fail,
             self.node_vref,
             self.node_vcur,
             self.node_sm,
@@ -213,6 +215,7 @@ def build_state(
         rate=np.zeros(e),
         status=np.zeros(e, dtype=np.int8),
         t_tens=np.zeros(e),
+        j_fail=np.ones(e),
         node_vref=nodal_reference_volumes(n, body.tets, body.element_volume),
         node_vcur=np.zeros(n),
         node_sm=np.zeros(n),
