@@ -5,46 +5,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from hailfem.fem import Material, SolverSettings, make_body, simulate
 from hailfem.mesh.shapes import quarter_cylinder_mesh
 from hailfem.stone import StoneSpec, simulate_stone
+from hailfem.validation import hertz_history
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def hertz_history(material: Material, radius: float, speed: float):
-    """Hertz sphere-on-rigid-plane force F(t) by integrating m d'' = -4/3 E* sqrt(R) d^1.5."""
-    e_star = material.youngs_modulus / (1 - material.poisson_ratio**2)
-    mass = material.density * 4 / 3 * np.pi * radius**3
-    k = 4 / 3 * e_star * np.sqrt(radius)
-
-    def rhs(t, y):
-        return [y[1], -k * max(y[0], 0.0) ** 1.5 / mass]
-
-    def leaves(t, y):
-        return y[0] if t > 0 else 1.0
-
-    leaves.terminal = True
-    sol = solve_ivp(
-        rhs,
-        [0, 1.0],
-        [0.0, speed],
-        events=leaves,
-        dense_output=True,
-        rtol=1e-10,
-        atol=1e-15,
-        max_step=1e-7,
-    )
-    tc = float(sol.t_events[0][0])
-
-    def force(t):
-        t = np.asarray(t)
-        d = sol.sol(np.clip(t, 0, tc))[0]
-        return np.where((t >= 0) & (t <= tc), k * np.maximum(d, 0) ** 1.5, 0.0)
-
-    return force, tc
 
 
 @pytest.mark.slow
@@ -58,7 +25,7 @@ def test_hertz_elastic_sphere_with_refined_pole():
     element and is not a Hertz contact at all."""
     mat = Material.preset().elastic()
     radius, speed = 0.01, 5.0
-    hertz, tc = hertz_history(mat, radius, speed)
+    hertz, tc = hertz_history(mat.youngs_modulus, mat.poisson_ratio, mat.density, radius, speed)
     spec = StoneSpec(
         g1=2 * radius,
         speed=speed,

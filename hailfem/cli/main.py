@@ -13,12 +13,13 @@ from hailfem import __version__
 from hailfem.cli import field as field_cmd
 from hailfem.cli import stone as stone_cmd
 from hailfem.cli import study as study_cmd
+from hailfem.cli import validate as validate_cmd
 from hailfem.cli.args import OneLineParser
 from hailfem.errors import SimulationError, UsageError
 
 __all__ = ["build_parser", "main"]
 
-COMMANDS = [field_cmd, stone_cmd, study_cmd]
+COMMANDS = [field_cmd, stone_cmd, study_cmd, validate_cmd]
 
 
 def build_parser() -> OneLineParser:

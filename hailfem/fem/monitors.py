@@ -47,9 +47,16 @@ class Run:
 
 
 def balance_error(energy: np.ndarray) -> float:
-    """Ledger residual (KE + elastic + dissipated + contact + eroded - W - E0) / E0."""
+    """Ledger residual (KE + elastic + dissipated + contact + eroded - W - E0) relative to the
+    largest energy in play (the initial energy, or the external work for a body at rest)."""
     total = energy[L.E_KINETIC : L.E_ERODED + 1].sum() - energy[L.E_EXTERNAL]
-    return float((total - energy[L.E_INITIAL]) / max(energy[L.E_INITIAL], 1e-300))
+    scale = max(
+        energy[L.E_INITIAL],
+        abs(energy[L.E_EXTERNAL]),
+        float(np.abs(energy[L.E_KINETIC : L.E_ERODED + 1]).max()),
+        1e-300,
+    )
+    return float((total - energy[L.E_INITIAL]) / scale)
 
 
 def worst_element(run: Run) -> str:

@@ -65,7 +65,7 @@ class SolverSettings:
 
     failure: str = "erode"
     failure_delay: float = 3e-6
-    distortion_erosion: float = 0.05
+    distortion_erosion: float = 0.2
     min_step_ratio: float = 0.01
     safety_factor: float = 0.9
     contact: str = "kinematic"

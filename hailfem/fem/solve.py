@@ -13,7 +13,14 @@ from hailfem.fem import layout as L
 from hailfem.fem.body import Body
 from hailfem.fem.loop import advance
 from hailfem.fem.material import Material
-from hailfem.fem.monitors import EndWhenDone, EnergyBalance, Monitor, Run, worst_element
+from hailfem.fem.monitors import (
+    EndWhenDone,
+    EnergyBalance,
+    Monitor,
+    Run,
+    balance_error,
+    worst_element,
+)
 from hailfem.fem.settings import SolverSettings
 from hailfem.fem.signals import apply_filter, resample_force
 from hailfem.fem.state import SolverState, build_state
@@ -143,6 +150,12 @@ def simulate(
     if time_scale is None:
         time_scale = float(np.ptp(body.points[:, 2])) / speed
     state = build_state(body, material, settings, velocity, angular_velocity)
+    # Start one step's travel above the plane: a node touching it at t = 0 would cross it in
+    # the first step (no contact force exists before the first step) and the next step would
+    # lift it out again, an elastic bounce of the bottom layer.  Times are shifted back.
+    gap = 1.01 * speed * float(state.clock[L.DT_NEW]) if body.points[:, 2].min() <= 0 else 0.0
+    state.x[:, 2] += gap
+    t_shift = gap / speed
     run = Run(
         state=state,
         body=body,
@@ -191,12 +204,14 @@ def simulate(
         for h in hooks:
             h.finish(run)
     if run.force_chunks:
-        t_raw = np.concatenate([c[0] for c in run.force_chunks])
+        t_raw = np.concatenate([c[0] for c in run.force_chunks]) - t_shift
         f_raw = np.concatenate([c[1] for c in run.force_chunks])
+        keep = t_raw > 0.0  # the first step crosses the gap: no force there
+        t_raw, f_raw = t_raw[keep], f_raw[keep]
     else:
         t_raw = f_raw = np.zeros(0)
     t_grid, f_grid = resample_force(t_raw, f_raw, interval)
-    energy_time = np.array([r[0] for r in run.energy_rows])
+    energy_time = np.array([r[0] for r in run.energy_rows]) - t_shift
     energy = np.array([r[1][: L.N_LEDGER] for r in run.energy_rows]).reshape(-1, L.N_LEDGER)
     result = ImpactResult(
         time_raw=t_raw,
@@ -212,16 +227,11 @@ def simulate(
         state=state,
     )
     summary = impact_summary(result, body, speed)
-    errors = [
-        abs(r[1][: L.E_ERODED + 1].sum() - r[1][L.E_EXTERNAL] - r[1][L.E_INITIAL])
-        for r in run.energy_rows
-    ]
+    errors = [abs(balance_error(r[1])) for r in run.energy_rows]
     summary.update(
         {
             "end_reason": reason,
-            "max_energy_balance_error": float(
-                max(errors, default=0.0) / max(state.energy[L.E_INITIAL], 1e-300)
-            ),
+            "max_energy_balance_error": float(max(errors, default=0.0)),
             "solver_time_s": solver_time,
             "wall_time_s": time.perf_counter() - t_wall,
             "element_cycles": element_cycles,

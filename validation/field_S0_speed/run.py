@@ -27,7 +27,7 @@ def timed(cmd, env) -> float:
     return time.perf_counter() - t
 
 
-def main() -> None:
+def main(argv=None) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         env = {**os.environ, "HAILFEM_CACHE": str(tmp / "cache")}
@@ -53,6 +53,7 @@ def main() -> None:
         f"S0 end to end on {os.cpu_count()} cores: cold {cold:.1f} s, meshes cached "
         f"{meshes:.1f} s, all cached {cached:.1f} s (target 30 s)"
     )
+    return res
 
 
 if __name__ == "__main__":

@@ -85,10 +85,10 @@ def plot(rows: list[dict], path: Path) -> None:
     save_figure(fig, path)
 
 
-def main() -> None:
+def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small volumes only (for CI)")
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     volumes = [80, 800, 8e3] if a.quick else [80, 800, 8e3, 8e4, 2.5e5, 1e6]
     rows = run(volumes, conventional_limit=1e6, repeats=3 if a.quick else 5)
     out = {"rows": rows, "machine": "see README (2 cores, 1 used)", "largest": rows[-1]}
@@ -106,6 +106,7 @@ def main() -> None:
                 f"{conv} | {r['grid_stones_per_s']:.3g} |"
             )
         (HERE / "table.md").write_text("\n".join(lines) + "\n")
+    return out
 
 
 if __name__ == "__main__":

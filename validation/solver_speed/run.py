@@ -21,7 +21,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 
 
-def main() -> None:
+def main(argv=None) -> dict:
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     from hailfem.fem import SolverSettings
     from hailfem.stone import StoneSpec, simulate_stone
@@ -80,18 +80,14 @@ def main() -> None:
         f"start-up: {best_start[0]:.2f} s for a whole process (Python, imports, cached "
         f"kernels and mesh, first steps); {best_start[1]:.2f} s of it inside hailfem"
     )
-    (HERE / "results.json").write_text(
-        json.dumps(
-            {
-                "case": "Tippmann sphere 50.8 mm, 60.6 m/s, k = 20, full model, 1 thread",
-                "runs": rows,
-                "startup_process_s": best_start[0],
-                "startup_in_hailfem_s": best_start[1],
-            },
-            indent=1,
-        )
-        + "\n"
-    )
+    res = {
+        "case": "Tippmann sphere 50.8 mm, 60.6 m/s, k = 20, full model, 1 thread",
+        "runs": rows,
+        "startup_process_s": best_start[0],
+        "startup_in_hailfem_s": best_start[1],
+    }
+    (HERE / "results.json").write_text(json.dumps(res, indent=1) + "\n")
+    return res
 
 
 if __name__ == "__main__":

@@ -1,0 +1,138 @@
+"""The paper's S0 field at 100 m/s: per-stone peaks, the stitched history (the paper's Fig. 6a),
+intervals, and max/min/mean peak against the paper's SPH numbers (model to model).
+
+    python validation/seed_field_S0/run.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from hailfem.data import load_json
+from hailfem.fem import SolverSettings
+from hailfem.field import paper_field_s0, summarise_field
+from hailfem.run import ResultStore, SerialExecutor, make_executor, run_field
+from hailfem.run.field_run import field_run_summary
+from hailfem.run.output import plot_field_history
+from hailfem.stone import StoneSpec
+from hailfem.validation import Check, markdown_table, write_results
+
+HERE = Path(__file__).resolve().parent
+VARIANTS = {
+    "default (erode, 3 us)": {},
+    "erode, instantaneous (dust-jet bound)": {"failure_delay": 0.0},
+    "none (intact bound)": {"failure": "none"},
+}
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    a = ap.parse_args(argv)
+    paper = load_json("liu2021_reference.json")
+    band = load_json("tippmann2013_experiment.json")["impulse_over_momentum_band"]
+    check = Check()
+    f = paper_field_s0()
+    s = summarise_field(f, arrival="centre")
+    check(
+        "intervals from X3/v0 as printed",
+        np.allclose(s.intervals * 1e3, paper["S0_intervals_ms"]["value"], atol=0.05),
+        [round(x, 2) for x in s.intervals * 1e3],
+        "within 0.05 ms",
+    )
+    k = 8 if a.quick else 20
+    variants = {"default (erode, 3 us)": {}} if a.quick else VARIANTS
+    out = {}
+    for name, opts in variants.items():
+        template = StoneSpec(g1=0.01, size_factor=k, settings=SolverSettings(**opts))
+        if a.quick:
+            run = run_field(f, template, SerialExecutor(), ResultStore(), progress=False)
+        else:
+            with make_executor("process") as ex:
+                run = run_field(f, template, ex, ResultStore(), progress=False)
+        summ = field_run_summary(run)
+        filt = summ["filter"]
+        out[name] = {
+            "summary": summ,
+            "peaks_kN": summ["peak_force_kN"][filt],
+            "peaks_raw_kN": summ["peak_force_kN"]["raw"],
+            "peaks_mean50us_kN": {
+                "per_stone": [
+                    float(
+                        np.convolve(run.records[key].force, np.ones(50) / 50, "same").max() * 1e-3
+                    )
+                    for key in run.keys
+                ]
+            },
+        }
+        for st in summ["stones"]:
+            check(
+                f"{name}: stone {st['index']} impulse/momentum",
+                band["low"] <= st["impulse_over_momentum"] <= band["high"],
+                round(st["impulse_over_momentum"], 4),
+                f"[{band['low']}, {band['high']}]",
+            )
+        if not a.quick and name.startswith("default"):
+            plot_field_history(run, HERE / "field_history.png")
+    ref = paper["S0_peak_forces_kN"]
+    results = {
+        "paper_S0_peaks_kN": ref,
+        "comparison": "model to model (paper: ABAQUS SPH)",
+        "checks": check.items,
+        "variants": {
+            n: {
+                "peaks_kN": v["peaks_kN"],
+                "peaks_raw_kN": v["peaks_raw_kN"],
+                "per_stone": v["summary"]["stones"],
+            }
+            for n, v in out.items()
+        },
+    }
+    if not a.quick:
+        rows = [
+            [
+                n,
+                v["summary"]["filter"],
+                v["peaks_kN"]["max"],
+                v["peaks_kN"]["min"],
+                v["peaks_kN"]["mean"],
+            ]
+            for n, v in out.items()
+        ]
+        rows.append(
+            ["paper (ABAQUS SPH, filter not stated)", "-", ref["max"], ref["min"], ref["mean"]]
+        )
+        per = [
+            [
+                st["index"],
+                st["g1_mm"],
+                st["tilt_deg"],
+                st["arrival_ms"],
+                *[
+                    out[n]["summary"]["stones"][st["index"]]["peak_force_kN"][
+                        out[n]["summary"]["filter"]
+                    ]
+                    for n in out
+                ],
+            ]
+            for st in out["default (erode, 3 us)"]["summary"]["stones"]
+        ]
+        report = (
+            "# The paper's S0 field at 100 m/s (model to model)\n\n"
+            + check.table()
+            + "\n## Peak forces (kN)\n\n"
+            + markdown_table(["model", "signal", "max", "min", "mean"], rows)
+            + "\n## Per stone (kN)\n\n"
+            + markdown_table(["stone", "g1 mm", "tilt deg", "arrival ms", *out], per)
+        )
+        write_results(HERE, results, report)
+        print(report)
+    check.assert_all()
+    return results
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,253 @@
+"""Numerical stability stress tests: every run finishes physically or stops clearly.
+
+python validation/stability/run.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hailfem.errors import SimulationError
+from hailfem.fem import Material, SolverSettings, make_body, simulate
+from hailfem.mesh.shapes import box_mesh
+from hailfem.stone import StoneSpec, simulate_stone
+from hailfem.validation import Check, markdown_table, write_results
+
+HERE = Path(__file__).resolve().parent
+BAND = (0.8, 2.02)  # debris stopping on the plane .. elastic rebound (2 m v, 1 % slack)
+
+
+def attempt(g1, ratio, tilt_deg, v0, k=8.0, safety=0.9) -> dict:
+    spec = StoneSpec(
+        g1=g1,
+        g2=g1 * (1 - ratio),
+        tilt=np.radians(tilt_deg),
+        speed=v0,
+        size_factor=k,
+        settings=SolverSettings(safety_factor=safety),
+    )
+    row = {
+        "g1_mm": g1 * 1e3,
+        "axis_ratio": ratio,
+        "tilt_deg": tilt_deg,
+        "v0": v0,
+        "k": k,
+        "safety": safety,
+    }
+    t0 = time.perf_counter()
+    try:
+        s = simulate_stone(spec).summary
+    except SimulationError as e:
+        row.update(outcome="stopped", message=str(e), wall_s=time.perf_counter() - t0)
+        return row
+    io = s["impulse_over_momentum"]
+    ok = (
+        np.isfinite(io)
+        and BAND[0] <= io <= BAND[1]
+        and s["max_energy_balance_error"] <= spec.settings.energy_limit
+    )
+    row.update(
+        outcome="finished" if ok else "WRONG",
+        impulse_over_momentum=io,
+        energy_balance=s["max_energy_balance_error"],
+        steps=s["steps"],
+        end=s["end_reason"],
+        peak_kN=s["peak_force_kN"][spec.settings.force_filter],
+        wall_s=time.perf_counter() - t0,
+    )
+    return row
+
+
+def resting_stone(steps: int) -> dict:
+    """A block resting on the plane under gravity for ``steps`` steps."""
+    mat = Material.preset().elastic()
+    p, t = box_mesh(0.01, 0.01, 0.01, 3, 3, 3)
+    body = make_body(p, t, mat.density)
+    # at rest every energy is tiny (m g times micrometres): the ledger is not the check here
+    s = SolverSettings(
+        gravity=9.81,
+        force_filter="raw",
+        end_time_factor=1.0,
+        output_interval=1e-5,
+        energy_limit=10.0,
+    )
+    dt = 0.9 * 0.0033 * 0.4 / mat.dilatational_wave_speed
+    r = simulate(body, mat, s, np.zeros(3), time_scale=steps * dt * 1.0)
+    weight = body.mass * 9.81
+    late = r.force[len(r.force) // 2 :]
+    return {
+        "steps": r.summary["steps"],
+        "max_speed_m_per_s": float(np.abs(r.state.v).max()),
+        "max_sink_m": float(-r.state.x[:, 2].min()),
+        "mean_force_over_weight": float(late.mean() / weight),
+        "force_std_over_weight": float(late.std() / weight),
+    }
+
+
+def free_flight(steps: int) -> dict:
+    mat = Material.preset().elastic()
+    p, t = box_mesh(0.012, 0.01, 0.008, 3, 3, 2)
+    body = make_body(p + [0, 0, 5.0], t, mat.density)
+    v = np.array([1.0, -0.5, -2.0])
+    s = SolverSettings(force_filter="raw", end_time_factor=1.0, output_interval=1e-4)
+    dt = 0.9 * 0.0022 / mat.dilatational_wave_speed
+    r = simulate(body, mat, s, v, time_scale=steps * dt)
+    st = r.state
+    centre = (st.m[:, None] * st.x).sum(0) / st.m.sum()
+    expected = (st.m[:, None] * body.points).sum(0) / st.m.sum() + [0, 0, 5.0 * 0] + v * st.time
+    e = r.energy[-1]
+    return {
+        "steps": r.summary["steps"],
+        "time_s": st.time,
+        "centre_drift_m": float(np.linalg.norm(centre - expected)),
+        "momentum_error": float(
+            np.abs((st.m[:, None] * st.v).sum(0) - body.mass * v).max()
+            / (body.mass * np.linalg.norm(v))
+        ),
+        "elastic_energy_over_kinetic": float(e[1] / e[0]),
+        "energy_balance": r.summary["max_energy_balance_error"],
+    }
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    a = ap.parse_args(argv)
+    check = Check()
+    if a.quick:
+        grid = [(0.012, 0.75, 45, 100.0), (0.005, 1.0, 0, 300.0), (0.0508, 0.5, 90, 1.0)]
+        sweep = [(0.012, 0.75, 45, 100.0, 10.0, sf) for sf in (0.3, 1.2)]
+        rest_steps, flight_steps = 2000, 5000
+    else:
+        grid = list(
+            itertools.product(
+                (0.005, 0.012, 0.0508, 0.1),
+                (1.0, 0.75, 0.5),
+                (0, 45, 90),
+                (1.0, 10.0, 30.0, 60.0, 100.0, 200.0, 300.0),
+            )
+        )
+        sweep = [
+            (g, r, t, v, 10.0, sf)
+            for g, r, t, v in ((0.012, 0.75, 45, 100.0), (0.0508, 1.0, 0, 60.6))
+            for sf in (0.3, 0.5, 0.7, 0.9, 1.0, 1.1, 1.2)
+        ]
+        rest_steps, flight_steps = 50_000, 100_000
+    rows = [attempt(g, r, t, v) for g, r, t, v in grid]
+    rows += [attempt(g, r, t, v, k, sf) for g, r, t, v, k, sf in sweep]
+    for row in rows:
+        name = (
+            f"g1 {row['g1_mm']:g} mm, ratio {row['axis_ratio']:g}, tilt {row['tilt_deg']:g}, "
+            f"{row['v0']:g} m/s, safety {row['safety']:g}"
+        )
+        clear = row["outcome"] == "stopped" and " at step " in row.get("message", "")
+        check(
+            name,
+            row["outcome"] == "finished" or clear,
+            row["outcome"],
+            "finished physically, or stopped with a message naming the step",
+        )
+    rest = resting_stone(rest_steps)
+    check(
+        "resting stone stays still",
+        rest["max_speed_m_per_s"] < 1e-3,
+        rest["max_speed_m_per_s"],
+        "max |v| < 1 mm/s",
+    )
+    check(
+        "resting stone carries its weight",
+        abs(rest["mean_force_over_weight"] - 1) < 0.01,
+        rest["mean_force_over_weight"],
+        "within 1 %",
+    )
+    check("resting stone does not sink", rest["max_sink_m"] < 1e-6, rest["max_sink_m"], "< 1 um")
+    fly = free_flight(flight_steps)
+    check(
+        "free flight: centre drift", fly["centre_drift_m"] < 1e-9, fly["centre_drift_m"], "< 1 nm"
+    )
+    check("free flight: momentum", fly["momentum_error"] < 1e-10, fly["momentum_error"], "< 1e-10")
+    check(
+        "free flight: no spurious strain",
+        fly["elastic_energy_over_kinetic"] < 1e-10,
+        fly["elastic_energy_over_kinetic"],
+        "< 1e-10 of the kinetic energy",
+    )
+    results = {
+        "checks": check.items,
+        "runs": rows,
+        "resting": rest,
+        "free_flight": fly,
+        "summary": {
+            o: sum(r["outcome"] == o for r in rows) for o in ("finished", "stopped", "WRONG")
+        },
+    }
+    if not a.quick:
+        from hailfem.plots import new_figure, save_figure
+
+        fig, axes = new_figure(1, 3, figsize=(16, 4.5))
+        colours = {"finished": "C2", "stopped": "C1", "WRONG": "C3"}
+        for ax, ratio in zip(axes, (1.0, 0.75, 0.5), strict=True):
+            sel = [r for r in rows if r["axis_ratio"] == ratio and r["safety"] == 0.9]
+            for r in sel:
+                ax.scatter(
+                    r["v0"] * (1 + 0.04 * (r["tilt_deg"] / 45 - 1)),
+                    r["g1_mm"],
+                    c=colours[r["outcome"]],
+                    marker={0: "o", 45: "s", 90: "^"}[r["tilt_deg"]],
+                )
+            ax.set(
+                xscale="log",
+                yscale="log",
+                xlabel="v0 (m/s)",
+                ylabel="g1 (mm)",
+                title=f"axis ratio {ratio:g} (o 0, s 45, ^ 90 deg tilt)",
+            )
+        save_figure(fig, HERE / "matrix.png")
+        report = (
+            "# Stability stress tests\n\n"
+            + f"{results['summary']}\n\n"
+            + markdown_table(
+                [
+                    "g1 mm",
+                    "ratio",
+                    "tilt",
+                    "v0",
+                    "safety",
+                    "outcome",
+                    "I/mv",
+                    "energy err",
+                    "steps",
+                    "end / message",
+                ],
+                [
+                    [
+                        r["g1_mm"],
+                        r["axis_ratio"],
+                        r["tilt_deg"],
+                        r["v0"],
+                        r["safety"],
+                        r["outcome"],
+                        r.get("impulse_over_momentum", ""),
+                        r.get("energy_balance", ""),
+                        r.get("steps", ""),
+                        r.get("end", r.get("message", ""))[:90],
+                    ]
+                    for r in rows
+                ],
+            )
+            + "\n## Resting and free flight\n\n"
+            + markdown_table(["quantity", "value"], [[k, v] for k, v in {**rest, **fly}.items()])
+        )
+        write_results(HERE, results, report)
+        print(report[:3000])
+    check.assert_all()
+    return results
+
+
+if __name__ == "__main__":
+    main()
