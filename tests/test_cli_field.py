@@ -134,3 +134,35 @@ def test_bad_files(tmp_path, capsys, content, word):
     assert main(["field", "show", str(p)]) == 2
     err = capsys.readouterr().err
     assert word in err and len(err.strip().splitlines()) == 1
+
+
+def _subcommands(parser, prefix=()):
+    import argparse
+
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield (*prefix, name)
+                yield from _subcommands(sub, (*prefix, name))
+
+
+def test_every_help_page_prints_with_units(capsys):
+    from hailfem.cli import build_parser
+
+    commands = list(_subcommands(build_parser()))
+    assert ("stone", "run") in commands and ("field", "run") in commands
+    for cmd in [(), *commands]:
+        try:
+            main([*cmd, "--help"])
+        except SystemExit as e:
+            assert e.code == 0
+        out = capsys.readouterr().out
+        assert "usage: hailfem" in out
+    # the sub-commands with physical inputs say their units
+    for cmd in (("field", "new"), ("stone", "run"), ("field", "run"), ("study",)):
+        try:
+            main([*cmd, "--help"])
+        except SystemExit:
+            pass
+        out = capsys.readouterr().out
+        assert "m/s" in out and ("mm" in out or " m " in out)

@@ -28,7 +28,13 @@ from hailfem.field import (
     summarise_field,
 )
 
-__all__ = ["register", "add_generation_options", "parameters_from_args", "field_from_arg"]
+__all__ = [
+    "register",
+    "add_generation_options",
+    "add_interference_options",
+    "parameters_from_args",
+    "field_from_arg",
+]
 
 
 def add_generation_options(p: argparse.ArgumentParser) -> None:
@@ -90,6 +96,36 @@ def add_generation_options(p: argparse.ArgumentParser) -> None:
         type=number(0, 1, high_open=True),
         default=0.5,
         help="g2 (major minus minor diameter) is uniform on [0, this * g1] (default 0.5)",
+    )
+
+
+def add_interference_options(p: argparse.ArgumentParser) -> None:
+    """The stress-wave interference study's options (shared by ``field stats`` and ``study``)."""
+    g = p.add_argument_group("stress-wave interference (SPEC section 4)")
+    g.add_argument(
+        "--speeds",
+        type=number(0, low_open=True, unit="m/s"),
+        nargs="+",
+        default=[100.0, 200.0, 300.0, 400.0, 500.0, 600.0, 700.0, 800.0, 900.0],
+        help="impact speeds in m/s (default 100..900)",
+    )
+    g.add_argument(
+        "--plate-length",
+        type=number(0, low_open=True, unit="m"),
+        default=1.0,
+        help="plate characteristic length l in m (default 1)",
+    )
+    g.add_argument(
+        "--wave-speed",
+        type=number(0, low_open=True, unit="m/s"),
+        default=2000.0,
+        help="flexural wave speed c0 in m/s (default 2000)",
+    )
+    g.add_argument(
+        "--threshold",
+        type=number(0, 1, low_open=True, high_open=True),
+        default=0.05,
+        help="largest acceptable interference probability (default 0.05)",
     )
 
 
@@ -320,31 +356,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_generation_options(p)
     p.add_argument("--fields", type=integer(1), default=10, help="number of fields K (default 10)")
     p.add_argument("--seed", type=integer(0), default=0, help="random seed (default 0)")
-    p.add_argument(
-        "--speeds",
-        type=number(0, low_open=True, unit="m/s"),
-        nargs="+",
-        default=[100.0, 200.0, 300.0, 400.0, 500.0, 600.0, 700.0, 800.0, 900.0],
-        help="impact speeds in m/s for the interference study (default 100..900)",
-    )
-    p.add_argument(
-        "--plate-length",
-        type=number(0, low_open=True, unit="m"),
-        default=1.0,
-        help="plate characteristic length l in m (default 1)",
-    )
-    p.add_argument(
-        "--wave-speed",
-        type=number(0, low_open=True, unit="m/s"),
-        default=2000.0,
-        help="flexural wave speed c0 in m/s (default 2000)",
-    )
-    p.add_argument(
-        "--threshold",
-        type=number(0, 1, low_open=True, high_open=True),
-        default=0.05,
-        help="largest acceptable interference probability (default 0.05)",
-    )
+    add_interference_options(p)
     p.add_argument("--out", default="field-stats", help="output folder (default field-stats)")
     p.set_defaults(func=_stats)
 

@@ -139,7 +139,8 @@ def add_solver_options(p: argparse.ArgumentParser) -> None:
         "--energy-limit",
         type=number(0, 10, low_open=True),
         default=_D.energy_limit,
-        help=f"largest energy balance error (default {_D.energy_limit:g} = {_D.energy_limit:.0%})",
+        help=f"largest energy balance error as a fraction of the initial energy (default "
+        f"{_D.energy_limit:g})",
     )
     s.add_argument(
         "--gravity",

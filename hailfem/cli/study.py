@@ -8,7 +8,11 @@ from pathlib import Path
 
 from hailfem.atomic import atomic_write_text
 from hailfem.cli.args import integer, number
-from hailfem.cli.field import add_generation_options, parameters_from_args
+from hailfem.cli.field import (
+    add_generation_options,
+    add_interference_options,
+    parameters_from_args,
+)
 from hailfem.cli.run_options import add_run_options, executor_from_args, template_from_args
 from hailfem.cli.solver_options import add_solver_options
 
@@ -99,31 +103,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=[1.0, 2.0, 3.0, 4.0],
         help="F0 values in kN for P(F > F0)",
     )
-    p.add_argument(
-        "--speeds",
-        type=number(0, low_open=True, unit="m/s"),
-        nargs="+",
-        default=[100.0, 300.0, 500.0, 700.0, 900.0],
-        help="impact speeds in m/s for the interference study",
-    )
-    p.add_argument(
-        "--plate-length",
-        type=number(0, low_open=True, unit="m"),
-        default=1.0,
-        help="plate characteristic length l in m (default 1)",
-    )
-    p.add_argument(
-        "--wave-speed",
-        type=number(0, low_open=True, unit="m/s"),
-        default=2000.0,
-        help="flexural wave speed c0 in m/s (default 2000)",
-    )
-    p.add_argument(
-        "--threshold",
-        type=number(0, 1, low_open=True, high_open=True),
-        default=0.05,
-        help="largest acceptable interference probability (default 0.05)",
-    )
+    add_interference_options(p)
     p.add_argument("--out", default="hailfem-study", help="output folder (default hailfem-study)")
     add_run_options(p)
     add_solver_options(p)

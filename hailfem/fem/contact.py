@@ -40,6 +40,17 @@ __all__ = ["penalty_contact", "kinematic_contact"]
 
 
 @njit(inline="always", fastmath=FASTMATH)
+def _apply(a, fx, fy, fz, f, fc):
+    """Record node ``a``'s contact force and add it to the force; returns its normal part."""
+    fc[a, 0], fc[a, 1], fc[a, 2] = fx, fy, fz
+    if fz != 0.0:
+        f[a, 0] += fx
+        f[a, 1] += fy
+        f[a, 2] += fz
+    return fz
+
+
+@njit(inline="always", fastmath=FASTMATH)
 def penalty_contact(x, v, f, fc, m, dt, par):
     """Add penalty forces at positions ``x`` (n+1), velocities ``v`` (n+1/2) to ``f``.
 
@@ -58,12 +69,7 @@ def penalty_contact(x, v, f, fc, m, dt, par):
                     ft = min(mu * fz, m[a] * vt / dt)
                     fx = -ft * v[a, 0] / vt
                     fy = -ft * v[a, 1] / vt
-        fc[a, 0], fc[a, 1], fc[a, 2] = fx, fy, fz
-        if fz != 0.0:
-            f[a, 0] += fx
-            f[a, 1] += fy
-            f[a, 2] += fz
-            total += fz
+        total += _apply(a, fx, fy, fz, f, fc)
     return total
 
 
@@ -96,10 +102,5 @@ def kinematic_contact(x, v, f, fc, m, dt, dt_next, grav, par):
                     ft = min(mu * fz, m[a] * vt / dt_avg)
                     fx = -ft * vx / vt
                     fy = -ft * vy / vt
-        fc[a, 0], fc[a, 1], fc[a, 2] = fx, fy, fz
-        if fz != 0.0:
-            f[a, 0] += fx
-            f[a, 1] += fy
-            f[a, 2] += fz
-            total += fz
+        total += _apply(a, fx, fy, fz, f, fc)
     return total

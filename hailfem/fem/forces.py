@@ -292,16 +292,7 @@ def internal_forces(
                 if smv > p_tension:
                     t_tens[e] += dt
                     if t_tens[e] >= fail_delay:
-                        dev = (
-                            vol_end
-                            * inv4g
-                            * (
-                                sxx * sxx
-                                + syy * syy
-                                + szz * szz
-                                + 2.0 * (sxy * sxy + syz * syz + szx * szx)
-                            )
-                        )
+                        dev = _dev_energy(vol_end, inv4g, sxx, syy, szz, sxy, syz, szx)
                         d_eroded += dev
                         if nodal:
                             # the node loop already counted this share as elastic
@@ -343,16 +334,7 @@ def internal_forces(
             status[e] = ERODED
             n_eroded += 1
             if st == ACTIVE:
-                d_eroded += (
-                    vol_end
-                    * inv4g
-                    * (
-                        sxx * sxx
-                        + syy * syy
-                        + szz * szz
-                        + 2.0 * (sxy * sxy + syz * syz + szx * szx)
-                    )
-                )
+                d_eroded += _dev_energy(vol_end, inv4g, sxx, syy, szz, sxy, syz, szx)
                 if nodal:
                     released = _leave_average(conn, e, vol_end, bulk, node_vref, node_vcur)
                     d_eroded += released
@@ -372,11 +354,7 @@ def internal_forces(
         d_plastic += dpl
         d_viscous += dvis
         if st == ACTIVE:
-            elastic += (
-                vol_end
-                * inv4g
-                * (sxx * sxx + syy * syy + szz * szz + 2.0 * (sxy * sxy + syz * syz + szx * szx))
-            )
+            elastic += _dev_energy(vol_end, inv4g, sxx, syy, szz, sxy, syz, szx)
             if not nodal:
                 elastic += vol0[e] * _u_vol(bulk, jac_e)
         elif jac_c < 1.0:
@@ -394,15 +372,16 @@ def internal_forces(
 
 
 @njit(inline="always", fastmath=FASTMATH)
-def s_energy(s, e, vol, inv4g):
-    """Deviatoric elastic energy V s:s / 4G of element ``e``'s stored stress."""
+def _dev_energy(vol, inv4g, sxx, syy, szz, sxy, syz, szx):
+    """Deviatoric elastic energy V s:s / 4G (J) of a stress deviator."""
     return (
         vol
         * inv4g
-        * (
-            s[e, 0] ** 2
-            + s[e, 1] ** 2
-            + s[e, 2] ** 2
-            + 2.0 * (s[e, 3] ** 2 + s[e, 4] ** 2 + s[e, 5] ** 2)
-        )
+        * (sxx * sxx + syy * syy + szz * szz + 2.0 * (sxy * sxy + syz * syz + szx * szx))
     )
+
+
+@njit(inline="always", fastmath=FASTMATH)
+def s_energy(s, e, vol, inv4g):
+    """Deviatoric elastic energy of element ``e``'s stored stress."""
+    return _dev_energy(vol, inv4g, s[e, 0], s[e, 1], s[e, 2], s[e, 3], s[e, 4], s[e, 5])

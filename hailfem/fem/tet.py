@@ -9,7 +9,7 @@ from numba import njit
 __all__ = ["FASTMATH", "tet_gradients", "cayley_rotate"]
 
 # fast math without 'nnan'/'ninf', so that NaN checks stay in the compiled code
-FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+FASTMATH = {"nsz", "arcp", "contract", "afn"}
 
 
 @njit(inline="always", fastmath=FASTMATH)

@@ -21,6 +21,7 @@ __all__ = ["generate_msh", "GOOD_ALTITUDE_RATIO", "MIN_ALTITUDE_RATIO"]
 
 GOOD_ALTITUDE_RATIO = 0.28  # smallest altitude / element size at which the search stops
 MIN_ALTITUDE_RATIO = 0.12  # below this no mesh is accepted
+GRADING = 0.35  # largest growth of the element size per unit distance from the refined pole
 # (2D algorithm, 3D algorithm, Netgen optimiser): HXT, then Delaunay variants
 _CANDIDATES = ((6, 10, 0), (1, 10, 0), (5, 1, 1), (1, 1, 1))
 
@@ -63,7 +64,9 @@ def _size_field(gmsh, spec: MeshSpec) -> None:
     px, py, pz = pole_point(spec.major, spec.minor, spec.tilt)
     dist = f"Sqrt((x-({px}))^2+(y-({py}))^2+(z-({pz}))^2)"
     f = gmsh.model.mesh.field.add("MathEval")
-    gmsh.model.mesh.field.setString(f, "F", f"{hp}+({h}-{hp})*Min(1,Max(0,({dist}-{r})/{r}))")
+    # size grows at most GRADING per unit distance beyond the refined zone: a fine pole with a
+    # steep ramp (0.06 h to h over one radius) leaves slivers that set the time step
+    gmsh.model.mesh.field.setString(f, "F", f"Min({h},{hp}+{GRADING}*Max(0,{dist}-{r}))")
     gmsh.model.mesh.field.setAsBackgroundMesh(f)
     gmsh.option.setNumber("Mesh.MeshSizeMax", h)
     gmsh.option.setNumber("Mesh.MeshSizeMin", hp / 2)
@@ -87,7 +90,7 @@ def _min_altitude_ratio(gmsh, spec: MeshSpec) -> float:
         d = np.linalg.norm(
             points[tets].mean(axis=1) - pole_point(spec.major, spec.minor, spec.tilt), axis=1
         )
-        target = hp + (h - hp) * np.clip((d - r) / r, 0.0, 1.0)
+        target = np.minimum(h, hp + GRADING * np.maximum(0.0, d - r))
     return float(np.min(alt / target))
 
 

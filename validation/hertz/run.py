@@ -97,6 +97,12 @@ def main(argv=None) -> dict:
                 round(r["contact_time_error"], 4),
                 "within 8 % (pole elements a/4)",
             )
+            check(
+                f"{name} refined: force history",
+                r["history_l2_error"] < 0.12,
+                round(r["history_l2_error"], 4),
+                "L2 within 12 % (pole elements a/4)",
+            )
         check(
             f"{name}: elastic rebound",
             1.9 < r["impulse_over_momentum"] <= 2.0,

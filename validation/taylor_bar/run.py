@@ -51,18 +51,9 @@ def one(h: float, volumetric: str) -> dict:
         float(rad[(x[:, 2] >= a) & (x[:, 2] < b)].max(initial=0.0))
         for a, b in zip(zb[:-1], zb[1:], strict=True)
     ]
-    vol_now = float(
-        np.sum(
-            np.abs(
-                np.einsum(
-                    "ij,ij->i",
-                    x[t[:, 1]] - x[t[:, 0]],
-                    np.cross(x[t[:, 2]] - x[t[:, 0]], x[t[:, 3]] - x[t[:, 0]]),
-                )
-            )
-            / 6
-        )
-    )
+    from hailfem.mesh.quality import tet_volumes
+
+    vol_now = float(tet_volumes(x, r.state.conn).sum())
     return {
         "h_mm": h * 1e3,
         "volumetric": volumetric,
@@ -83,7 +74,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--quick", action="store_true")
     a = ap.parse_args(argv)
     check = Check()
-    sizes = (1.6e-3,) if a.quick else (1.6e-3, 1.0e-3, 0.7e-3, 0.5e-3)
+    sizes = (1.6e-3, 1.0e-3) if a.quick else (1.6e-3, 1.0e-3, 0.7e-3, 0.5e-3)
     runs = [one(h, vol) for vol in ("nodal", "element") for h in sizes]
     lo_l, hi_l = REF["final_length_mm"]["low"], REF["final_length_mm"]["high"]
     lo_r, hi_r = (
@@ -119,6 +110,14 @@ def main(argv=None) -> dict:
             round(r["energy_balance"], 5),
             "< 2 %",
         )
+    nodal = sorted((r for r in runs if r["volumetric"] == "nodal"), key=lambda r: -r["h_mm"])
+    change = nodal[1]["face_radius_mm"] / nodal[0]["face_radius_mm"] - 1
+    check(
+        "nodal pressure does not stiffen with refinement (face radius, 1.6 -> 1.0 mm)",
+        abs(change) < 0.02,
+        round(change, 4),
+        "within 2 %",
+    )
     results = {
         "reference": REF,
         "checks": check.items,
