@@ -68,8 +68,8 @@ def plot_stone_force(result: StoneResult, path: str | os.PathLike) -> Path:
         xlabel="time (ms)",
         ylabel="force on target (kN)",
         title=f"g1 {s['g1_mm']:.3g} mm, g2 {s['g2_mm']:.3g} mm, tilt {s['tilt_deg']:.3g} deg, "
-        f"{s['speed_m_per_s']:.4g} m/s, {s['failure']}: peak {peak:.3g} kN "
-        f"({imp.filter_name})",
+        f"{s['speed_m_per_s']:.4g} m/s, {s['failure']}\npeak {peak:.3g} kN "
+        f"({imp.filter_name}), impulse {s['impulse_over_momentum']:.3f} m v",
     )
     hi = max(float(imp.force_filtered.max(initial=0)), float(imp.force.max(initial=0))) * 1e-3
     ax.set_ylim(min(0.0, float(imp.force.min(initial=0)) * 1e-3), 1.6 * hi if hi > 0 else 1)

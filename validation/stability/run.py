@@ -137,7 +137,7 @@ def main(argv=None) -> dict:
             for g, r, t, v in ((0.012, 0.75, 45, 100.0), (0.0508, 1.0, 0, 60.6))
             for sf in (0.3, 0.5, 0.7, 0.9, 1.0, 1.1, 1.2)
         ]
-        rest_steps, flight_steps = 50_000, 100_000
+        rest_steps, flight_steps = 50_000, 110_000  # the step estimate is low: > 10^5 steps
     rows = [attempt(g, r, t, v) for g, r, t, v in grid]
     rows += [attempt(g, r, t, v, k, sf) for g, r, t, v, k, sf in sweep]
     for row in rows:
@@ -167,6 +167,10 @@ def main(argv=None) -> dict:
     )
     check("resting stone does not sink", rest["max_sink_m"] < 1e-6, rest["max_sink_m"], "< 1 um")
     fly = free_flight(flight_steps)
+    if not a.quick:
+        check(
+            "free flight: at least 10^5 steps", fly["steps"] >= 100_000, fly["steps"], ">= 100000"
+        )
     check(
         "free flight: centre drift", fly["centre_drift_m"] < 1e-9, fly["centre_drift_m"], "< 1 nm"
     )
