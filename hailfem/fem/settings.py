@@ -25,9 +25,10 @@ class SolverSettings:
         Seconds the hydrostatic tension must stay above the failure pressure before
         the element fails (0: the first step it does, the design card's criterion).
         The default 3 us outlasts the tension that rings through elements next to a
-        contact for 10-40 steps (1-2 us at k = 20 for field stones), so failure is
-        decided by the stress field rather than by numerical noise; see
-        ``validation/tippmann2013`` for its effect.
+        contact for 10-40 steps (the issue's prototype measurement; 0.4-1.6 us at k = 20
+        for a 12 mm stone, whose step is 0.04 us), so failure is decided by the stress
+        field rather than by numerical noise; ``validation/tippmann2013`` measures its
+        effect (on the 50.8 mm ball, whose step is 0.15 us, the peak still rises with k).
     distortion_erosion
         Erode an element (any mode but ``none``) whose stable step falls below this
         fraction of the mesh's initial step, or that inverts.
