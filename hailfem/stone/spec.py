@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -96,9 +96,6 @@ class StoneSpec:
             tilt,
             self.model_symmetry,
         )
-
-    def with_settings(self, **changes) -> StoneSpec:
-        return replace(self, settings=replace(self.settings, **changes))
 
     def key_dict(self) -> dict:
         """Everything the force depends on, rounded so equal stones compare equal."""
