@@ -161,10 +161,13 @@ class StudyResult:
         }
 
     def to_dict(self) -> dict:
+        from hailfem.report.status import validation_summary
+
         return {
             **self.statistics.to_dict(),
             "seed": self.seed,
             "model": self.model.key_dict(),
+            "validation": validation_summary(self.model.settings),
             "stone_counts": self.stone_counts(),
             "surrogate": self.surrogate,
             "plate": self.plate,

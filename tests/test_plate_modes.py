@@ -64,9 +64,12 @@ def test_local_argyris_is_independent_of_where_the_mesh_sits():
 
     k0 = stiffness(LocalArgyris(), 0.0).toarray()
     drift_local = np.abs(stiffness(LocalArgyris(), 20.0).toarray() - k0).max() / np.abs(k0).max()
-    drift_stock = (
-        np.abs(stiffness(ElementTriArgyris(), 20.0).toarray() - k0).max() / np.abs(k0).max()
-    )
+    try:
+        drift_stock = (
+            np.abs(stiffness(ElementTriArgyris(), 20.0).toarray() - k0).max() / np.abs(k0).max()
+        )
+    except np.linalg.LinAlgError:  # its global Vandermonde matrix is singular in floating point
+        drift_stock = np.inf  # (seen on one CPU; on others it only loses digits)
     assert drift_local < 1e-9
     assert drift_stock > 100 * drift_local  # why hailfem ships its own basis
 

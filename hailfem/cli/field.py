@@ -315,6 +315,12 @@ def _print_run(s: dict, out: Path) -> None:
         f"{w['keys_run_now']} run now, {w['keys_from_cache']} from the cache; "
         f"{s['wall_time_s']:.1f} s"
     )
+    v = s["validation"]
+    if v["targets_not_met"]:
+        print(
+            f"validation: failure model {v['failure_model']!r} misses "
+            f"{len(v['targets_not_met'])} of its targets (listed in summary.json, 'validation')"
+        )
     print(f"wrote {out}/summary.json, field_force.png, stones/*.csv, field.json")
 
 

@@ -1,5 +1,7 @@
-"""Reports an engineer can file: the design report of a study."""
+"""Reports an engineer can file: the design report of a study, and the validation status
+every summary carries."""
 
 from hailfem.report.design import write_design_report
+from hailfem.report.status import validation_status, validation_summary
 
-__all__ = ["write_design_report"]
+__all__ = ["validation_status", "validation_summary", "write_design_report"]

@@ -18,6 +18,7 @@ from hailfem.atomic import atomic_write_text
 from hailfem.data import load_json
 from hailfem.field.atmosphere import standard_air
 from hailfem.field.model import FieldParameters
+from hailfem.report.status import validation_status, validation_summary
 
 __all__ = ["write_design_report"]
 
@@ -276,12 +277,23 @@ def write_design_report(result, params: FieldParameters, out: str | Path) -> Pat
         f"<p>Ice: {html.escape(model.material.name)}; mesh size factor k = "
         f"{model.mesh.size_factor:g} (element size g1/k).</p>",
     ]
-    status = load_json("validation_status.json")
+    status = validation_status()
+    mine = validation_summary(model.settings)
+    missed = mine["targets_not_met"]
     parts += [
+        f"<p><b>This study's failure treatment, {html.escape(mine['failure_model'])}, misses "
+        f"{len(missed)} of its {len(missed) + len(mine['targets_met'])} validation targets"
+        + (
+            ":</b></p><ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in missed) + "</ul>"
+            if missed
+            else ".</b></p>"
+        )
+        + (f"<p>{html.escape(mine['note'])}.</p>" if "note" in mine else ""),
         _table(
-            ["case", "what", "metric", "tolerance", "latest"],
+            ["case", "what", "metric", "tolerance", "latest", "met"],
             [
                 [e["case"], e["what"], e["metric"], e["tolerance"], e["latest"]]
+                + ["yes" if e["met"] else "NO"]
                 for e in status["entries"]
             ],
         ),

@@ -223,6 +223,7 @@ class FieldRunResult:
             "expected_interval_ms": fs.expected_interval * 1e3,
             "overlapping_impacts": self.history.overlapping_pairs(),
             "physics": self.records[self.keys[0]].impact.physics if self.keys else None,
+            "validation": _validation(self.specs),
             "work": {
                 "stones": f.n_stones,
                 "unique_stone_keys": len(unique),
@@ -237,6 +238,12 @@ class FieldRunResult:
             "code_version": code_version(),
             "stones": stones,
         }
+
+
+def _validation(specs: Sequence[StoneSpec]) -> dict:
+    from hailfem.report.status import validation_summary
+
+    return validation_summary((specs[0].model if specs else StoneModel()).settings)
 
 
 def scene_dict(f: Field) -> dict:

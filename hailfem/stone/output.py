@@ -86,7 +86,13 @@ def write_stone_outputs(
         "force_raw.csv": _raw_csv(result),
         "energy.csv": _energy_csv(result),
     }
-    summary = {**result.describe(), "model": result.spec.model.to_dict()}
+    from hailfem.report.status import validation_summary
+
+    summary = {
+        **result.describe(),
+        "model": result.spec.model.to_dict(),
+        "validation": validation_summary(result.spec.model.settings),
+    }
     files["summary.json"] = json.dumps(summary, indent=1, default=float) + "\n"
     paths = []
     for name, text in files.items():
