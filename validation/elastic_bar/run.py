@@ -94,6 +94,14 @@ def main(argv=None) -> dict:
                 round(r["front_arrival_error"], 4),
                 "within 5 %",
             )
+        else:  # issue 9: the penalty contact's plateau within 3 % from 20 cubes along the bar
+            if r["n_along"] >= 20:
+                check(
+                    f"n={r['n_along']} penalty: plateau rho c A v",
+                    abs(r["plateau_error"]) < 0.03,
+                    round(r["plateau_error"], 4),
+                    "within 3 %",
+                )
         # central differences keep a shadow energy, off the true one by (omega dt)^2 / 4 of
         # the spring's energy: kappa / 4 = 12 % for the penalty spring (omega dt = sqrt(kappa))
         limit = 0.01 if r["contact"] == "kinematic" else 0.02

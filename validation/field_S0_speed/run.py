@@ -1,17 +1,22 @@
 """The paper's S0 field (six stones, 8.8-15.5 mm, 100 m/s, k = 20) end to end on this machine.
 
-Three timings of ``hailfem field run`` in a fresh process with the default options (process
-pool over all cores): cold (empty mesh and stone caches), meshes cached (empty stone
-store, as for a new set of solver options), and everything cached.  Design target: under
-30 s cold on 2 cores.
+Timings of ``hailfem field run`` in fresh processes with the default options (process pool over
+all cores): cold (empty mesh and stone caches), meshes cached (empty stone store, as for a new
+set of solver options), and everything cached; and, alternating with the default in the same
+run, the issue-8 default (erosion after 3 us, nodal tension, distortion erosion at 0.2) from
+empty caches, so that the crushed-ice default's cost is a ratio measured in one run.  Numba's
+compile cache is warmed first by one run of each (reported, not compared).  Design target:
+under 30 s cold on 2 cores.
 
-    python validation/field_S0_speed/run.py
+    python validation/field_S0_speed/run.py [--repeats 2]
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
+import platform
 import subprocess
 import sys
 import tempfile
@@ -19,6 +24,16 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+ISSUE8_DEFAULT = [
+    "--failure",
+    "erode",
+    "--failure-delay",
+    "3",
+    "--tension-measure",
+    "nodal",
+    "--distortion-erosion",
+    "0.2",
+]
 
 
 def timed(cmd, env) -> float:
@@ -27,20 +42,47 @@ def timed(cmd, env) -> float:
     return time.perf_counter() - t
 
 
+def cpu_name() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
 def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=2)
+    a = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        env = {**os.environ, "HAILFEM_CACHE": str(tmp / "cache")}
         base = [sys.executable, "-m", "hailfem", "field", "run", "--no-progress"]
-        cold = timed(base + ["--out", str(tmp / "a")], env)
+
+        def cold(tag: str, options: list[str]) -> float:
+            env = {**os.environ, "HAILFEM_CACHE": str(tmp / f"cache-{tag}")}
+            return timed(base + ["--out", str(tmp / tag), *options], env)
+
+        warm_up = {"default": cold("warm-default", []), "issue8": cold("warm-8", ISSUE8_DEFAULT)}
+        default_cold, issue8_cold = [], []
+        for i in range(a.repeats):
+            default_cold.append(cold(f"d{i}", []))
+            issue8_cold.append(cold(f"e{i}", ISSUE8_DEFAULT))
+        env = {**os.environ, "HAILFEM_CACHE": str(tmp / "cache-d0")}
         meshes = timed(base + ["--out", str(tmp / "b"), "--store", str(tmp / "other")], env)
         cached = timed(base + ["--out", str(tmp / "c")], env)
-        summary = json.loads((tmp / "a" / "summary.json").read_text())
+        summary = json.loads((tmp / "d0" / "summary.json").read_text())
     res = {
-        "cold_s": cold,
+        "cold_s": min(default_cold),
+        "cold_runs_s": default_cold,
         "meshes_cached_s": meshes,
         "all_cached_s": cached,
+        "issue8_default_cold_runs_s": issue8_cold,
+        "default_over_issue8_default": min(default_cold) / min(issue8_cold),
+        "first_runs_s (numba compile cache warming)": warm_up,
         "cores": os.cpu_count(),
+        "cpu": cpu_name(),
         "stones": summary["n_stones"],
         "elements": [s["n_elements"] for s in summary["stones"]],
         "symmetry": [s["symmetry"] for s in summary["stones"]],
@@ -50,11 +92,13 @@ def main(argv=None) -> dict:
     }
     (HERE / "results.json").write_text(json.dumps(res, indent=1) + "\n")
     print(
-        f"S0 end to end on {os.cpu_count()} cores: cold {cold:.1f} s, meshes cached "
-        f"{meshes:.1f} s, all cached {cached:.1f} s (target 30 s)"
+        f"S0 end to end on {os.cpu_count()} cores ({res['cpu']}): cold {res['cold_s']:.1f} s "
+        f"(issue-8 default {min(issue8_cold):.1f} s, ratio "
+        f"{res['default_over_issue8_default']:.2f}), meshes cached {meshes:.1f} s, all cached "
+        f"{cached:.1f} s (target 30 s)"
     )
     return res
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

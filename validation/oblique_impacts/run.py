@@ -290,7 +290,12 @@ def main(argv=None) -> dict:
             + markdown_table(
                 ["mu", "J_t / (mu J_n)", "J_t / (m v_t)", "peak normal kN"], sweep_rows
             )
-            + "\n\nJ_t / (mu J_n) = 1: the contact slides throughout; below 1 parts of it stick "
+            + "\n\nJ_t / (mu J_n) = 1 would need every contact node sliding the same way "
+            "throughout. Each node's friction opposes its own sliding, which the radial spreading "
+            "of the crushed ice turns away from v_t, so even at mu = 0.02 (far from sticking: "
+            f"J_t / (m v_t) = {sweep[0.02]['friction_over_tangential_momentum']:.2f}) "
+            f"{1 - sweep[0.02]['friction_over_mu_normal']:.0%} of it cancels; at larger mu "
+            "nodes also stick "
             "(J_t / (m v_t) = 1 would stop the sliding entirely).\n"
         )
         write_results(HERE, results, report)

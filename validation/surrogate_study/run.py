@@ -81,6 +81,19 @@ def compare_methods(cache: Path) -> list[list]:
     return rows
 
 
+def _method_verdict(methods: list[list]) -> str:
+    """Which interpolant the measurements favour (computed, not written)."""
+    ran = [m for m in methods if isinstance(m[2], float)]
+    if len(ran) < 2:
+        return "Only one interpolant could be run: no comparison.\n"
+    best, other = sorted(ran, key=lambda m: m[2])[:2]
+    return (
+        f"Lower held-out error: {best[0]} ({best[2]:.2%} against {other[2]:.2%} RMS); fit and "
+        f"leave-one-out time {best[4] + best[5]:.2f} s against {other[4] + other[5]:.2f} s. "
+        "The default is rbf.\n"
+    )
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
@@ -193,7 +206,8 @@ def main(argv=None) -> dict:
             + markdown_table(
                 ["method", "FE stones", "LOO RMS peak error", "LOO max", "fit s", "LOO s"], methods
             )
-            + "\n\nThe thin-plate RBF (scipy) is the default: the table says why.\n"
+            + "\n\n"
+            + _method_verdict(methods)
         )
         write_results(HERE, results, report)
     return results
