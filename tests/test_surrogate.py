@@ -74,6 +74,22 @@ def test_adaptive_design_reaches_its_tolerance_on_an_analytic_family():
     assert np.sqrt(np.mean(err**2)) <= 2 * 0.01
 
 
+@pytest.mark.parametrize("method", ["rbf", "gp"])
+def test_both_interpolants_predict_and_leave_one_out(method):
+    """Both methods the benchmark compares fit, predict and give their held-out error (the GP
+    once returned a 1-D array for the single leave-one-out target)."""
+    if method == "gp":
+        pytest.importorskip("sklearn")
+    g1, g2, tilt, v = candidates(40)
+    x = features_of(g1, g2, tilt, v)
+    pulses = [analytic_pulse(*a) for a in zip(g1, g2, tilt, v, strict=True)]
+    sur = fit(Box.around(x), x, pulses, RHO, method=method)
+    err = sur.loo_peak_errors()
+    assert err.shape == (40,) and np.sqrt(np.mean(err**2)) < 0.05  # a smooth analytic family
+    (p,) = sur.pulses(g1[:1], g2[:1], tilt[:1], v[:1])
+    assert p.peak_N == pytest.approx(pulses[0].peak_N, rel=1e-2)
+
+
 def test_a_surrogate_refuses_to_extrapolate():
     g1, g2, tilt, v = candidates(60)
     x = features_of(g1, g2, tilt, v)

@@ -5,13 +5,14 @@ interpolated is dimensionless: ``ln(F_p / rho v^2 g1^2)``, ``ln(T_p v / g1)``,
 ``ln(T v / g1)``, ``I / m v`` and the pulse's shape.  The interpolant is scipy's
 ``RBFInterpolator`` (thin-plate spline with a linear polynomial, light smoothing for the
 FE's mesh noise) on the box scaled to the unit cube; ``method="gp"`` uses scikit-learn's
-Gaussian process instead, for comparison (``validation/surrogate_accuracy`` measured both).
+Gaussian process instead, for comparison (``validation/surrogate_study`` measures both).
 Held-out error: each training stone left out in turn (leave-one-out), the relative error of
 its predicted peak.  Asked outside its box it refuses (:class:`OutsideTraining`).
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -48,15 +49,23 @@ def _interpolant(method: str, u: np.ndarray, y: np.ndarray, smoothing: float):
 
         return RBFInterpolator(u, y, kernel="thin_plate_spline", degree=1, smoothing=smoothing)
     try:
+        from sklearn.exceptions import ConvergenceWarning
         from sklearn.gaussian_process import GaussianProcessRegressor
         from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
     except ImportError:
         raise UsageError("method 'gp' needs scikit-learn: pip install scikit-learn") from None
-    kernel = ConstantKernel() * RBF(length_scale=np.full(u.shape[1], 0.3)) + WhiteKernel(1e-4)
+    kernel = ConstantKernel() * RBF(length_scale=np.full(u.shape[1], 0.3)) + WhiteKernel(
+        1e-4, noise_level_bounds=(1e-12, 1.0)
+    )
     mean = y.mean(axis=0)
     gp = GaussianProcessRegressor(kernel=kernel, normalize_y=True, n_restarts_optimizer=2)
-    gp.fit(u, y - mean)
-    return lambda q: gp.predict(q) + mean
+    # the optimiser's line search often stops early on noise-free FE data; what counts is
+    # the fitted model's measured held-out error, which loo_peak_errors reports
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        gp.fit(u, y - mean)
+    # scikit-learn returns (N,) for a single target: keep (N, m) like the RBF
+    return lambda q: np.asarray(gp.predict(q)).reshape(len(q), -1) + mean
 
 
 @dataclass
