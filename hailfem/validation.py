@@ -18,6 +18,7 @@ from hailfem.atomic import atomic_write_text
 from hailfem.errors import UsageError
 
 __all__ = [
+    "cpu_name",
     "validation_root",
     "study_names",
     "run_study",
@@ -27,6 +28,19 @@ __all__ = [
     "Check",
     "hertz_history",
 ]
+
+
+def cpu_name() -> str:
+    """The CPU's model name (timings are only comparable on one machine, so reports name it)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    import platform
+
+    return platform.processor() or "unknown"
 
 
 def validation_root() -> Path:

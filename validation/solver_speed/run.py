@@ -34,6 +34,7 @@ CONFIGS = [
         ("none", {"failure": "none"}),
         ("erode, instantaneous", {"failure": "erode", "failure_delay": 0.0}),
         ("erode, 3 us", {"failure": "erode", "failure_delay": 3e-6}),
+        ("crush (default, this code only)", {"failure": "crush"}),
     )
 ]
 
@@ -45,6 +46,8 @@ sym, kw, k = sys.argv[1], json.loads(sys.argv[2]), float(sys.argv[3])
 from hailfem.fem import SolverSettings
 import hailfem.stone as st
 if hasattr(st, "stone_spec"):
+    if kw.get("failure") == "erode":  # the issue-8 erosion, as the baseline has it
+        kw = {"tension_measure": "nodal", "distortion_erosion": 0.2, **kw}
     mk = lambda k, s: st.stone_spec(0.0508, speed=60.6, size_factor=k, symmetry=sym,
                                     settings=SolverSettings.of(**s))
     summ = lambda r: r.summary.to_dict()
@@ -115,7 +118,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--baseline", default=BASELINE, help="commit to compare with")
     ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args(argv)
-    from hailfem.validation import Check, markdown_table
+    from hailfem.validation import Check, cpu_name, markdown_table
 
     check = Check()
     with tempfile.TemporaryDirectory() as tmp:
@@ -137,8 +140,11 @@ def main(argv=None) -> dict:
         try:
             for sym, name, kw in CONFIGS:
                 best = {"new": None, "baseline": None}
+                pairs = (("baseline", base), ("new", ROOT))
+                if kw["failure"] == "crush":  # the baseline has no crushed ice
+                    pairs = pairs[1:]
                 for _ in range(a.repeats):
-                    for label, checkout in (("baseline", base), ("new", ROOT)):
+                    for label, checkout in pairs:
                         r = _run(checkout, sym, kw, 20, cache / label)
                         if (
                             best[label] is None
@@ -152,14 +158,16 @@ def main(argv=None) -> dict:
                         sym,
                         name,
                         n["n_elements"],
+                        b["steps"] if b else "",
                         n["steps"],
-                        b["ns_per_element_cycle"],
+                        b["ns_per_element_cycle"] if b else "",
                         n["ns_per_element_cycle"],
-                        n["ns_per_element_cycle"] / b["ns_per_element_cycle"] - 1,
+                        n["ns_per_element_cycle"] / b["ns_per_element_cycle"] - 1 if b else "",
                     ]
                 )
                 print(
-                    f"{sym:>7} {name:<22} baseline {b['ns_per_element_cycle']:6.1f} ns, "
+                    f"{sym:>7} {name:<32} baseline "
+                    f"{b['ns_per_element_cycle'] if b else float('nan'):6.1f} ns, "
                     f"now {n['ns_per_element_cycle']:6.1f} ns per element-cycle",
                     flush=True,
                 )
@@ -174,6 +182,7 @@ def main(argv=None) -> dict:
         "case": "Tippmann sphere 50.8 mm, 60.6 m/s, k = 20, one thread",
         "baseline_commit": a.baseline,
         "repeats": a.repeats,
+        "cpu": cpu_name(),
         "runs": results,
         "startup_process_s": start[0],
         "startup_in_hailfem_s": start[1],
@@ -181,11 +190,23 @@ def main(argv=None) -> dict:
     }
     (HERE / "results.json").write_text(json.dumps(res, indent=1) + "\n")
     table = markdown_table(
-        ["model", "treatment", "tets", "steps", "baseline ns", "now ns", "change"], rows
+        [
+            "model",
+            "treatment",
+            "tets",
+            "baseline steps",
+            "steps",
+            "baseline ns",
+            "now ns",
+            "change",
+        ],
+        rows,
     )
     (HERE / "report.md").write_text(
         "# Solver speed: this code beside the baseline, one run\n\n"
-        f"Baseline commit {a.baseline}; best of {a.repeats} fresh processes each, alternating. "
+        f"Baseline commit {a.baseline}; best of {a.repeats} fresh processes each, alternating; "
+        f"CPU: {cpu_name()}. Erosion runs with the issue-8 options in this code (nodal tension, "
+        "distortion erosion at 0.2) so that both codes integrate the same physics. "
         "ns per element-cycle = time in the compiled loop / sum over steps of live elements.\n\n"
         + table
         + f"\nStart-up (fresh process, warm caches): {start[0]:.2f} s, of which "
