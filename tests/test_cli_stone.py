@@ -49,6 +49,8 @@ def test_outputs_written_and_consistent(stone_dir):
     raw = np.loadtxt(stone_dir / "force_raw.csv", delimiter=",", comments="#", skiprows=2)
     assert raw[:, 1].max() == pytest.approx(s["peak_force_kN"]["raw"], rel=1e-6)
     assert (stone_dir / "force.png").read_bytes()[:4] == b"\x89PNG"
+    # the default's missed validation targets travel with its numbers
+    assert s["validation"]["failure_model"] == "crush" and s["validation"]["targets_not_met"]
 
 
 def test_paraview_series_reads_back_with_vtk(stone_dir):
