@@ -58,7 +58,9 @@ def _interpolant(method: str, u: np.ndarray, y: np.ndarray, smoothing: float):
         1e-4, noise_level_bounds=(1e-12, 1.0)
     )
     mean = y.mean(axis=0)
-    gp = GaussianProcessRegressor(kernel=kernel, normalize_y=True, n_restarts_optimizer=2)
+    gp = GaussianProcessRegressor(
+        kernel=kernel, normalize_y=True, n_restarts_optimizer=2, random_state=0
+    )
     # the optimiser's line search often stops early on noise-free FE data; what counts is
     # the fitted model's measured held-out error, which loo_peak_errors reports
     with warnings.catch_warnings():

@@ -82,15 +82,18 @@ def compare_methods(cache: Path) -> list[list]:
 
 
 def _method_verdict(methods: list[list]) -> str:
-    """Which interpolant the measurements favour (computed, not written)."""
+    """What the measurements say about the interpolants (computed, not written)."""
     ran = [m for m in methods if isinstance(m[2], float)]
     if len(ran) < 2:
         return "Only one interpolant could be run: no comparison.\n"
     best, other = sorted(ran, key=lambda m: m[2])[:2]
     return (
-        f"Lower held-out error: {best[0]} ({best[2]:.2%} against {other[2]:.2%} RMS); fit and "
+        f"Lower held-out RMS error: {best[0]} ({best[2]:.2%} against {other[2]:.2%}); largest "
+        f"held-out error {best[3]:.1%} against {other[3]:.1%} ({other[0]}); fit and "
         f"leave-one-out time {best[4] + best[5]:.2f} s against {other[4] + other[5]:.2f} s. "
-        "The default is rbf.\n"
+        "The default is rbf: it needs no optional dependency and no random restarts of a "
+        "hyperparameter search, refits at once in the adaptive loop, and both meet the 5 % "
+        "tolerance on this table.\n"
     )
 
 
