@@ -61,6 +61,8 @@ def test_field_run_outputs_stitching_and_skipped_work(tiny, tmp_path, capsys):
     s = json.loads((out / "summary.json").read_text())
     assert s["n_stones"] == 4
     assert s["work"]["unique_stone_keys"] == 3 and s["work"]["identical_stones_skipped"] == 1
+    n_missed = len(s["validation"]["targets_not_met"])  # the default's misses, said out loud
+    assert n_missed and f"misses {n_missed} of its targets" in capsys.readouterr().out
     assert s["stones"][0]["key"] == s["stones"][1]["key"]
     # the stitched field history holds every stone's impulse
     total = sum(st["impulse_Ns"] for st in s["stones"])

@@ -315,12 +315,10 @@ def _print_run(s: dict, out: Path) -> None:
         f"{w['keys_run_now']} run now, {w['keys_from_cache']} from the cache; "
         f"{s['wall_time_s']:.1f} s"
     )
-    v = s["validation"]
-    if v["targets_not_met"]:
-        print(
-            f"validation: failure model {v['failure_model']!r} misses "
-            f"{len(v['targets_not_met'])} of its targets (listed in summary.json, 'validation')"
-        )
+    from hailfem.report.status import missed_targets_line
+
+    if line := missed_targets_line(s["validation"]):
+        print(line)
     print(f"wrote {out}/summary.json, field_force.png, stones/*.csv, field.json")
 
 

@@ -83,14 +83,10 @@ def _run(a: argparse.Namespace) -> int:
         f"within {s.max_energy_balance_error:.2%}, {s.wall_time_s:.2f} s wall "
         f"({s.ns_per_element_cycle:.0f} ns per element-cycle); ended: {s.end_reason}"
     )
-    from hailfem.report.status import validation_summary
+    from hailfem.report.status import missed_targets_line, validation_summary
 
-    missed = validation_summary(spec.settings)["targets_not_met"]
-    if missed:
-        print(
-            f"validation: failure model {spec.settings.model_name('failure')!r} misses "
-            f"{len(missed)} of its targets (listed in summary.json, 'validation')"
-        )
+    if line := missed_targets_line(validation_summary(spec.settings)):
+        print(line)
     print(
         f"wrote {out}/force.csv, force_raw.csv, energy.csv, summary.json, force.png"
         + (", paraview/stone.pvd" if frame else "")

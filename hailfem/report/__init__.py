@@ -2,6 +2,11 @@
 every summary carries."""
 
 from hailfem.report.design import write_design_report
-from hailfem.report.status import validation_status, validation_summary
+from hailfem.report.status import missed_targets_line, validation_status, validation_summary
 
-__all__ = ["validation_status", "validation_summary", "write_design_report"]
+__all__ = [
+    "missed_targets_line",
+    "validation_status",
+    "validation_summary",
+    "write_design_report",
+]

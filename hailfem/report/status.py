@@ -11,7 +11,7 @@ from __future__ import annotations
 from hailfem.data import load_json
 from hailfem.fem.settings import SolverSettings
 
-__all__ = ["validation_status", "validation_summary"]
+__all__ = ["missed_targets_line", "validation_status", "validation_summary"]
 
 
 def validation_status() -> dict:
@@ -21,7 +21,7 @@ def validation_status() -> dict:
 
 
 def validation_summary(settings: SolverSettings) -> dict:
-    """The validation targets that concern ``settings``' failure treatment, missed ones first.
+    """The validation targets that concern ``settings``' failure treatment.
 
     Returns ``{"failure_model", "is_validated_default", "targets_not_met", "targets_met",
     "see"}``; each target is a one-line ``"what: latest (tolerance)"``.
@@ -46,3 +46,15 @@ def validation_summary(settings: SolverSettings) -> dict:
             f"{failure!r} is measured beside it as a comparison (validation/tippmann2013)"
         )
     return out
+
+
+def missed_targets_line(summary: dict) -> str | None:
+    """The one line a command prints when ``summary`` (from :func:`validation_summary`)
+    lists missed targets, else ``None``."""
+    missed = summary["targets_not_met"]
+    if not missed:
+        return None
+    return (
+        f"validation: failure model {summary['failure_model']!r} misses {len(missed)} of its "
+        "targets (listed in summary.json, 'validation')"
+    )
