@@ -18,6 +18,7 @@ from hailfem.atomic import atomic_write_text
 from hailfem.errors import UsageError
 
 __all__ = [
+    "ISSUE8_EROSION",
     "cpu_name",
     "validation_root",
     "study_names",
@@ -28,6 +29,16 @@ __all__ = [
     "Check",
     "hertz_history",
 ]
+
+# the failure treatment that was the default before issue 9 (erosion after tension persisting
+# 3 us, the criterion on the nodal-averaged pressure, distortion erosion at 0.2 dt_ref): the
+# studies that compare the crushed-ice default with it share this one definition
+ISSUE8_EROSION = {
+    "failure": "erode",
+    "failure_delay": 3e-6,
+    "tension_measure": "nodal",
+    "distortion_erosion": 0.2,
+}
 
 
 def cpu_name() -> str:

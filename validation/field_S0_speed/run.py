@@ -22,18 +22,18 @@ import tempfile
 import time
 from pathlib import Path
 
-from hailfem.validation import cpu_name
+from hailfem.validation import ISSUE8_EROSION, cpu_name
 
 HERE = Path(__file__).resolve().parent
-ISSUE8_DEFAULT = [
+ISSUE8_DEFAULT = [  # the same options as command-line flags (the delay in us)
     "--failure",
-    "erode",
+    ISSUE8_EROSION["failure"],
     "--failure-delay",
-    "3",
+    f"{ISSUE8_EROSION['failure_delay'] * 1e6:g}",
     "--tension-measure",
-    "nodal",
+    ISSUE8_EROSION["tension_measure"],
     "--distortion-erosion",
-    "0.2",
+    f"{ISSUE8_EROSION['distortion_erosion']:g}",
 ]
 
 

@@ -17,17 +17,12 @@ from hailfem.field import paper_field_s0, summarise_field
 from hailfem.jobs import Runner
 from hailfem.run.output import plot_field_history
 from hailfem.stone import MeshOptions, StoneModel
-from hailfem.validation import Check, markdown_table, write_results
+from hailfem.validation import ISSUE8_EROSION, Check, markdown_table, write_results
 
 HERE = Path(__file__).resolve().parent
 VARIANTS = {
     "default (crush)": {},
-    "erode, 3 us (issue 8 default)": {
-        "failure": "erode",
-        "failure_delay": 3e-6,
-        "tension_measure": "nodal",
-        "distortion_erosion": 0.2,
-    },
+    "erode, 3 us (issue 8 default)": ISSUE8_EROSION,
     "erode, instantaneous (dust-jet bound)": {"failure": "erode", "failure_delay": 0.0},
     "none (intact bound)": {"failure": "none"},
 }

@@ -46,8 +46,6 @@ sym, kw, k = sys.argv[1], json.loads(sys.argv[2]), float(sys.argv[3])
 from hailfem.fem import SolverSettings
 import hailfem.stone as st
 if hasattr(st, "stone_spec"):
-    if kw.get("failure") == "erode":  # the issue-8 erosion, as the baseline has it
-        kw = {"tension_measure": "nodal", "distortion_erosion": 0.2, **kw}
     mk = lambda k, s: st.stone_spec(0.0508, speed=60.6, size_factor=k, symmetry=sym,
                                     settings=SolverSettings.of(**s))
     summ = lambda r: r.summary.to_dict()
@@ -118,7 +116,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--baseline", default=BASELINE, help="commit to compare with")
     ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args(argv)
-    from hailfem.validation import Check, cpu_name, markdown_table
+    from hailfem.validation import ISSUE8_EROSION, Check, cpu_name, markdown_table
 
     check = Check()
     with tempfile.TemporaryDirectory() as tmp:
@@ -143,9 +141,15 @@ def main(argv=None) -> dict:
                 pairs = (("baseline", base), ("new", ROOT))
                 if kw["failure"] == "crush":  # the baseline has no crushed ice
                     pairs = pairs[1:]
+                # this code's erosion with the options the baseline had as its only ones
+                issue8 = {k: ISSUE8_EROSION[k] for k in ("tension_measure", "distortion_erosion")}
+                options = {
+                    "baseline": kw,
+                    "new": {**issue8, **kw} if kw["failure"] == "erode" else kw,
+                }
                 for _ in range(a.repeats):
                     for label, checkout in pairs:
-                        r = _run(checkout, sym, kw, 20, cache / label)
+                        r = _run(checkout, sym, options[label], 20, cache / label)
                         if (
                             best[label] is None
                             or r["ns_per_element_cycle"] < best[label]["ns_per_element_cycle"]

@@ -35,7 +35,7 @@ import numpy as np
 from hailfem.data import load_json
 from hailfem.fem import SolverSettings
 from hailfem.fem.signals import window_mean
-from hailfem.validation import Check, markdown_table, write_results
+from hailfem.validation import ISSUE8_EROSION, Check, markdown_table, write_results
 
 HERE = Path(__file__).resolve().parent
 BAND = load_json("tippmann2013_experiment.json")["impulse_over_momentum_band"]
@@ -45,18 +45,8 @@ BAND = load_json("tippmann2013_experiment.json")["impulse_over_momentum_band"]
 TREATMENTS = {
     "crush (default)": {},
     "erode, instantaneous": {"failure": "erode", "failure_delay": 0.0},
-    "erode, 3 us (before issue 9)": {
-        "failure": "erode",
-        "failure_delay": 3e-6,
-        "tension_measure": "nodal",
-        "distortion_erosion": 0.2,
-    },
-    "fail, 3 us (before issue 9)": {
-        "failure": "fail",
-        "failure_delay": 3e-6,
-        "tension_measure": "nodal",
-        "distortion_erosion": 0.2,
-    },
+    "erode, 3 us (before issue 9)": ISSUE8_EROSION,
+    "fail, 3 us (before issue 9)": {**ISSUE8_EROSION, "failure": "fail"},
     "none": {"failure": "none"},
 }
 DEFAULT = "crush (default)"
