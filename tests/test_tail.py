@@ -211,3 +211,17 @@ def test_tail_fit_does_not_depend_on_its_memory_bound(monkeypatch):
     for p in (1e-2, 1e-3):
         assert bounded.shown.level_ci(p) == whole.shown.level_ci(p)
     assert bounded.shown.exceedance_ci(4000.0) == whole.shown.exceedance_ci(4000.0)
+
+
+def test_exceedance_interval_far_beyond_the_data_is_found_without_overflow():
+    """P(F > F0) for F0 far above every peak (a study's default thresholds against a storm
+    of small stones): the profile likelihood tries exceedances down to e^-700, where
+    expm1(xi ln r) passes the largest float and the scale it gives vanishes.  Such a shape
+    is impossible, not an error: no RuntimeWarning (an error in the tests), and the interval
+    still brackets the estimate."""
+    rng = np.random.default_rng(3)
+    x = 1000.0 + rng.exponential(100.0, 4000)  # a light (exponential) tail: shape 0
+    g = fit_tail(x, n_mc=99, seed=1).chosen
+    for f0 in (2 * x.max(), 4 * x.max()):
+        lo, hi = g.exceedance_ci(f0)
+        assert lo <= g.exceedance(f0) <= hi

@@ -243,7 +243,9 @@ class GPDFit:
         lr = np.log(r)
 
         def sigma(xi):
-            with np.errstate(invalid="ignore", divide="ignore"):
+            # far in the tail (r up to e^700) a trial shape's expm1 passes the largest float:
+            # its scale is then 0, a shape the likelihood rules out, not an error
+            with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
                 return np.where(np.abs(xi) < 1e-9, d / lr, d * xi / np.expm1(xi * lr))
 
         return _maximise(lambda xi: _loglik(xi, sigma(xi), self.excesses_N), _XI_LOW, _XI_HIGH)[1]
