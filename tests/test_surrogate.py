@@ -211,6 +211,18 @@ def test_study_with_surrogate_then_show_and_check(tmp_path, monkeypatch, capsys)
     r = json.loads((chk / "surrogate_check.json").read_text())
     assert r["held_out_stones"] >= 3
     assert r["rms_peak_error"] <= max(3 * held, 0.05)
+    # the floor: every held-out stone (at most 10) ran again on a second mesh of it, a
+    # different mesh (another peak), and the scatter is what the pairs say
+    n = r["fe_mesh_scatter_stones"]
+    assert n == min(r["held_out_stones"], 10)
+    a = np.array(r["fe_peak_kN"][:n])
+    b = np.array(r["remeshed_peak_kN"])
+    assert np.any(a != b)
+    pairs = np.abs(a - b) / (np.sqrt(2) * (a + b) / 2)
+    assert r["fe_mesh_scatter"] == pytest.approx(np.sqrt(np.mean(pairs**2)), rel=1e-12)
+    beyond = r["rms_peak_error_beyond_mesh_scatter"]
+    assert beyond**2 == pytest.approx(max(r["rms_peak_error"] ** 2 - r["fe_mesh_scatter"] ** 2, 0))
+    assert "FE scatter over meshes of the same stone" in capsys.readouterr().out
 
 
 def test_surrogate_refuses_slow_sliding_stones_in_one_line(tmp_path, monkeypatch, capsys):

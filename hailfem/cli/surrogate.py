@@ -67,7 +67,9 @@ def _check(a: argparse.Namespace) -> int:
     out = output_dir(a.out)
     fields = list(generate_ensemble(parameters_from_args(a), seed=a.seed, count=a.fields))
     with runner.executor_context() as ex:
-        c = check_surrogate(sur, fields, model, ex, runner.result_store(), a.stones, a.seed)
+        c = check_surrogate(
+            sur, fields, model, ex, runner.result_store(), a.stones, a.seed, a.remesh
+        )
     d = c.to_dict()
     from hailfem.atomic import atomic_write_text
 
@@ -94,6 +96,13 @@ def _check(a: argparse.Namespace) -> int:
             f"{d['rms_peak_error']:.1%}, max {d['max_peak_error']:.1%}{friction}; "
             f"{d['outside_the_box_refused']} outside the training box refused"
         )
+        if "fe_mesh_scatter" in d:
+            print(
+                f"FE scatter over meshes of the same stone ({d['fe_mesh_scatter_stones']} "
+                f"stones run twice): {d['fe_mesh_scatter']:.1%}, the floor of any held-out "
+                f"error; the peak error beyond it: "
+                f"{d['rms_peak_error_beyond_mesh_scatter']:.1%}"
+            )
     else:
         print(f"no held-out stone inside the box; {d['outside_the_box_refused']} outside refused")
     print(
@@ -130,6 +139,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fields", type=integer(1), default=10, help="fields to draw (default 10)")
     p.add_argument(
         "--stones", type=integer(1), default=20, help="held-out stones to run (default 20)"
+    )
+    p.add_argument(
+        "--remesh",
+        type=integer(0),
+        default=10,
+        help="held-out stones also run on a second mesh of them (size factor x 1.004): the "
+        "FE's own scatter, the floor of any held-out error (default 10; 0: none)",
     )
     p.add_argument("--out", default="surrogate-check", help="output folder")
     add_run_options(p)

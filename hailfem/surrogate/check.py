@@ -5,6 +5,13 @@ inside the surrogate's box are run with FE and predicted, those outside are coun
 refused (a surrogate never extrapolates).  Both components: the peak of the normal force
 and, for a surrogate of stones sliding with friction, the friction impulse (its error
 ``|J_pred - J_FE| / |J_FE|``, the vector in the impact frame).
+
+The floor: held out against single FE runs, no surrogate can be closer than those runs are
+to the same stone on another mesh of it (``validation/mesh_scatter``: about 20 % at k = 6
+on real-storm stones).  The first ``remesh`` held-out stones therefore also run on a second
+mesh, at size factor k (1 + :data:`REMESH_D`); the scatter of one run is estimated from
+the pairs, ``RMS |F_a - F_b| / (sqrt 2 mean)``, and reported beside the held-out error with
+the part of that error it does not explain, ``sqrt(max(rms^2 - scatter^2, 0))``.
 """
 
 from __future__ import annotations
@@ -23,7 +30,10 @@ from hailfem.stone.spec import StoneModel
 from hailfem.surrogate.features import features_of
 from hailfem.surrogate.model import Surrogate
 
-__all__ = ["SurrogateCheck", "check_surrogate", "load_surrogate"]
+__all__ = ["SurrogateCheck", "check_surrogate", "load_surrogate", "REMESH_D"]
+
+# the second mesh of a stone: the same stone and resolution, every node placed afresh
+REMESH_D = 0.004
 
 
 def load_surrogate(model: StoneModel, store: ResultStore) -> Surrogate | None:
@@ -57,6 +67,17 @@ class SurrogateCheck:
     trained_on: int
     fe_tangential_Ns: np.ndarray | None = None
     predicted_tangential_Ns: np.ndarray | None = None
+    remeshed_peak_N: np.ndarray | None = None  # (r,) the first r stones on a second mesh
+
+    @property
+    def mesh_scatter(self) -> float | None:
+        """One FE run's scatter over meshes of the same stone (fraction of its peak), from
+        the remeshed pairs; None without any."""
+        if self.remeshed_peak_N is None or not len(self.remeshed_peak_N):
+            return None
+        a, b = self.fe_peak_N[: len(self.remeshed_peak_N)], self.remeshed_peak_N
+        d = np.abs(a - b) / (np.sqrt(2.0) * 0.5 * (a + b))
+        return float(np.sqrt(np.mean(d**2)))
 
     @property
     def errors(self) -> np.ndarray:
@@ -81,6 +102,22 @@ class SurrogateCheck:
             "fe_peak_kN": (self.fe_peak_N * 1e-3).tolist(),
             "predicted_peak_kN": (self.predicted_peak_N * 1e-3).tolist(),
         }
+        scatter = self.mesh_scatter
+        if scatter is not None:
+            rms = d["rms_peak_error"]
+            d.update(
+                {
+                    "fe_mesh_scatter": scatter,
+                    "fe_mesh_scatter_stones": int(len(self.remeshed_peak_N)),
+                    "fe_mesh_scatter_definition": "one FE run's scatter over meshes of the "
+                    f"same stone: RMS |F_a - F_b| / (sqrt 2 mean) of held-out stones run "
+                    f"again at size factor k (1 + {REMESH_D:g})",
+                    "rms_peak_error_beyond_mesh_scatter": float(
+                        np.sqrt(max(rms**2 - scatter**2, 0.0))
+                    ),
+                    "remeshed_peak_kN": (self.remeshed_peak_N * 1e-3).tolist(),
+                }
+            )
         et = self.tangential_errors
         if et is not None:
             d.update(
@@ -106,8 +143,10 @@ def check_surrogate(
     store: ResultStore,
     n_stones: int,
     seed: int = 0,
+    remesh: int = 0,
 ) -> SurrogateCheck:
-    """FE and predicted peaks of up to ``n_stones`` distinct held-out stones of ``fields``."""
+    """FE and predicted peaks of up to ``n_stones`` distinct held-out stones of ``fields``;
+    the first ``remesh`` of them also on a second mesh (the FE's own scatter)."""
     specs = {}
     for f in fields:
         for sp in field_stone_specs(f, model):
@@ -122,9 +161,13 @@ def check_surrogate(
     empty = np.zeros((0, 2)) if sur.tangential else None
     if not pick:
         return SurrogateCheck(np.zeros(0), np.zeros(0), int((~inside).sum()), sur.n, empty, empty)
-    records, _ = run_stones(pick, executor, store, progress=None, label="held-out FE stones")
+    again = [remeshed(s) for s in pick[:remesh]]
+    records, _ = run_stones(
+        pick + again, executor, store, progress=None, label="held-out FE stones"
+    )
     name = model.settings.output.force_filter
     fe = np.array([records[s.key()].peak(name) for s in pick])
+    fe_again = np.array([records[s.key()].peak(name) for s in again]) if remesh else None
     pulses = sur.pulses(*_params(pick).T)
     pred = np.array([p.peak_N for p in pulses])
     fe_t = pred_t = None
@@ -133,7 +176,20 @@ def check_surrogate(
             [records[s.key()].tangential.sum(axis=0) * records[s.key()].interval for s in pick]
         )
         pred_t = np.array([p.tangential_Ns for p in pulses], dtype=float)
-    return SurrogateCheck(fe, pred, int((~inside).sum()), sur.n, fe_t, pred_t)
+    return SurrogateCheck(fe, pred, int((~inside).sum()), sur.n, fe_t, pred_t, fe_again)
+
+
+def remeshed(spec):
+    """``spec`` on a second mesh: size factor k (1 + :data:`REMESH_D`)."""
+    from dataclasses import replace
+
+    mesh = spec.model.mesh
+    return replace(
+        spec,
+        model=replace(
+            spec.model, mesh=replace(mesh, size_factor=mesh.size_factor * (1 + REMESH_D))
+        ),
+    )
 
 
 def _params(specs) -> np.ndarray:
