@@ -223,6 +223,17 @@ def test_study_with_surrogate_then_show_and_check(tmp_path, monkeypatch, capsys)
     beyond = r["rms_peak_error_beyond_mesh_scatter"]
     assert beyond**2 == pytest.approx(max(r["rms_peak_error"] ** 2 - r["fe_mesh_scatter"] ** 2, 0))
     assert "FE scatter over meshes of the same stone" in capsys.readouterr().out
+    # the tail held out: the stones of the same fields with the largest predicted peaks
+    top = tmp_path / "top"
+    argv = ["surrogate", "check", "--seed", "7", "--fields", "6", "--stones", "3"]
+    assert (
+        main([*argv, "--largest", "--remesh", "0", "--v0", "40", "--out", str(top), *common]) == 0
+    )
+    t = json.loads((top / "surrogate_check.json").read_text())
+    assert t["selection"] == "largest predicted peaks" and "fe_mesh_scatter" not in t
+    assert min(t["predicted_peak_kN"]) >= max(
+        p for p in r["predicted_peak_kN"] if p not in t["predicted_peak_kN"]
+    )
 
 
 def test_surrogate_refuses_slow_sliding_stones_in_one_line(tmp_path, monkeypatch, capsys):

@@ -68,7 +68,7 @@ def _check(a: argparse.Namespace) -> int:
     fields = list(generate_ensemble(parameters_from_args(a), seed=a.seed, count=a.fields))
     with runner.executor_context() as ex:
         c = check_surrogate(
-            sur, fields, model, ex, runner.result_store(), a.stones, a.seed, a.remesh
+            sur, fields, model, ex, runner.result_store(), a.stones, a.seed, a.remesh, a.largest
         )
     d = c.to_dict()
     from hailfem.atomic import atomic_write_text
@@ -139,6 +139,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fields", type=integer(1), default=10, help="fields to draw (default 10)")
     p.add_argument(
         "--stones", type=integer(1), default=20, help="held-out stones to run (default 20)"
+    )
+    p.add_argument(
+        "--largest",
+        action="store_true",
+        help="hold out the stones with the largest predicted peaks (the tail that sets design "
+        "loads) instead of a random draw",
     )
     p.add_argument(
         "--remesh",

@@ -68,6 +68,7 @@ class SurrogateCheck:
     fe_tangential_Ns: np.ndarray | None = None
     predicted_tangential_Ns: np.ndarray | None = None
     remeshed_peak_N: np.ndarray | None = None  # (r,) the first r stones on a second mesh
+    selection: str = "random"  # or "largest predicted peaks"
 
     @property
     def mesh_scatter(self) -> float | None:
@@ -95,6 +96,7 @@ class SurrogateCheck:
         e = self.errors
         d = {
             "held_out_stones": int(e.size),
+            "selection": self.selection,
             "outside_the_box_refused": self.outside,
             "trained_on": self.trained_on,
             "rms_peak_error": float(np.sqrt(np.mean(e**2))) if e.size else None,
@@ -144,9 +146,12 @@ def check_surrogate(
     n_stones: int,
     seed: int = 0,
     remesh: int = 0,
+    largest: bool = False,
 ) -> SurrogateCheck:
-    """FE and predicted peaks of up to ``n_stones`` distinct held-out stones of ``fields``;
-    the first ``remesh`` of them also on a second mesh (the FE's own scatter)."""
+    """FE and predicted peaks of up to ``n_stones`` distinct held-out stones of ``fields``
+    (drawn at random, or ``largest``: those with the largest predicted peaks, the tail
+    that sets design loads); the first ``remesh`` of them also on a second mesh (the FE's
+    own scatter)."""
     specs = {}
     for f in fields:
         for sp in field_stone_specs(f, model):
@@ -156,8 +161,12 @@ def check_surrogate(
     x = features_of(*_params(cand).T) if cand else np.zeros((0, 6))
     inside = ~sur.box.outside(x) if cand else np.zeros(0, dtype=bool)
     pool = [c for c, ok in zip(cand, inside, strict=True) if ok]
-    rng = np.random.default_rng(seed)
-    pick = [pool[i] for i in rng.permutation(len(pool))[:n_stones]]
+    if largest and pool:
+        peaks = np.array([p.peak_N for p in sur.pulses(*_params(pool).T)])
+        order = np.argsort(-peaks, kind="stable")
+    else:
+        order = np.random.default_rng(seed).permutation(len(pool))
+    pick = [pool[i] for i in order[:n_stones]]
     empty = np.zeros((0, 2)) if sur.tangential else None
     if not pick:
         return SurrogateCheck(np.zeros(0), np.zeros(0), int((~inside).sum()), sur.n, empty, empty)
@@ -176,7 +185,8 @@ def check_surrogate(
             [records[s.key()].tangential.sum(axis=0) * records[s.key()].interval for s in pick]
         )
         pred_t = np.array([p.tangential_Ns for p in pulses], dtype=float)
-    return SurrogateCheck(fe, pred, int((~inside).sum()), sur.n, fe_t, pred_t, fe_again)
+    selection = "largest predicted peaks" if largest else "random"
+    return SurrogateCheck(fe, pred, int((~inside).sum()), sur.n, fe_t, pred_t, fe_again, selection)
 
 
 def remeshed(spec):
