@@ -24,6 +24,7 @@ PHYSICS = [
     "surrogate_study",
     "end_of_load",
     "coupled_impact",
+    "mesh_scatter",
 ]
 
 

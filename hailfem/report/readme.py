@@ -132,11 +132,34 @@ def _mesh_row() -> str:
         for case in ("tippmann", "field stone")
         for r in _results("cost_accuracy")[case]["variants"]
     )
+    ms = _results("mesh_scatter")
+    std = {n: r["peak_filtered_kN"]["std_over_mean"] for n, r in ms["classes"].items()}
+    storm = {
+        k: [r["peak_filtered_kN"]["std_over_mean"] for r in g.values()]
+        for k, g in ms["real_storm"].items()
+    }
+    storm_text = ", ".join(
+        f"{(sum(x * x for x in v) / len(v)) ** 0.5:.1%} RMS on {len(v)} real-storm "
+        f"stone{'s' if len(v) > 1 else ''} at k = {k}"
+        for k, v in storm.items()
+        if v
+    )
+    coarse = [
+        c
+        for c in ms["checks"]
+        if c["check"].endswith("at k = 6 against k = 20 (means over meshes)")
+    ]
+    if coarse:
+        storm_text += f"; that stone at k = 6 against k = 20: {coarse[0]['value']}"
+    worst_class = max(std, key=std.get)
     return (
         "| mesh factor k | 20 (the paper's) | "
         + "; ".join(rows)
         + f"; impulse of every variant within {100 * worst:.1f} % of k = 40 "
-        "([cost_accuracy](validation/cost_accuracy/report.md)) |"
+        "([cost_accuracy](validation/cost_accuracy/report.md)); one run against the same "
+        f"stone on other meshes of it (filtered peak, std): {min(std.values()):.1%}-"
+        f"{max(std.values()):.1%} over the nine field classes at k = 20 (largest: "
+        f"{worst_class}), {storm_text} ([mesh_scatter](validation/mesh_scatter/report.md)) |"
     )
 
 

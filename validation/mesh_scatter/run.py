@@ -1,0 +1,272 @@
+"""Mesh scatter: how far one run's peak sits from the same stone on another mesh of it.
+
+A stone meshed at size factor k (1 + d) for d of a few tenths of a percent is the same
+stone at the same resolution on a different mesh (gmsh places every node afresh).  Without
+fracture the peak is a smooth function of the mesh and barely moves; with the crushed-ice
+default, which elements crack first is decided element by element, and the peak moves.
+That scatter is part of every single run's error against the converged value, and it is a
+floor for a surrogate fitted to single FE runs: held out against single runs, no surrogate
+can predict which mesh a stone happened to run on.
+
+Each stone runs on six meshes, k (1 + d), d = 0, +-0.2 %, +-0.4 %, +0.6 %:
+
+* the nine classes of ``validation/field_convergence`` (g1 8-50.8 mm, 20-120 m/s, one
+  oblique with friction) at the default k = 20; the target is issue 17's 5 % for one run,
+  so two standard deviations of the scatter must lie within it;
+* the Tippmann ball and the 12 mm sphere without failure (``--failure none``): the control,
+  which must stay within 1 % (what moves beyond that is fracture, not the perturbation);
+* five stones of the real storm (Heymsfield 2020 fall speeds, 15 m/s wind, panel tilted
+  30 deg: 1.3-5.5 m/s normal, 18-20 m/s along the panel, friction 0.1) at k = 6, the mesh
+  its 1000-field surrogate study runs on in 10 min, and one of them on three meshes at
+  k = 20 (each run 10-11 min on one core), against issue 19's 5 % surrogate target.
+
+    python validation/mesh_scatter/run.py [--quick] [--workers N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+from hailfem.validation import Check, finish, markdown_table, script_main, study_module
+
+HERE = Path(__file__).resolve().parent
+
+REALISATIONS = (0.0, 0.002, -0.002, 0.004, -0.004, 0.006)  # d of k (1 + d)
+QUICK_REALISATIONS = (0.0, 0.004, -0.004)
+ONE_RUN_TARGET = 0.05  # issue 17: the default within 5 % on every field stone
+SURROGATE_TARGET = 0.05  # issue 19: held-out RMS error of the surrogate
+CONTROL_TOL = 0.01
+PEAKS = {"filtered": "peak_filtered_kN", "50 us mean": "peak_mean50us_kN"}
+CONTROLS = {
+    "Tippmann ball 50.8 mm, 60.6 m/s, no failure": {"g1": 0.0508, "speed": 60.6},
+    "sphere 12 mm, 100 m/s, no failure": {"g1": 0.012, "speed": 100.0},
+}
+# FE design stones of `hailfem study --fall-speed heymsfield2020 --wind 15 --panel-tilt 30
+# -k 6 --surrogate --fields 1000 --surrogate-slow bound` (seed 0), from its stones.csv:
+# g1, g2 mm, tilt deg, normal and tangential speed m/s, tangential angle deg
+REAL_STORM = {
+    "real storm 18.3 mm, 3.4 + 19.3 m/s": (18.3499, 3.7617, 39.4205, 3.42559, 19.29827, 166.4249),
+    "real storm 21.0 mm, 4.5 + 19.9 m/s": (20.9765, 6.1694, 57.5804, 4.45011, 19.88978, 165.5779),
+    "real storm 13.8 mm, 1.3 + 18.1 m/s": (13.8469, 4.6159, 65.4601, 1.29321, 18.06714, 99.2474),
+    "real storm 23.7 mm, 5.5 + 20.5 m/s": (23.7101, 11.3749, 64.6029, 5.47224, 20.47991, 81.1557),
+    "real storm 18.4 mm, 3.4 + 19.3 m/s": (18.3829, 5.9514, 67.1962, 3.43875, 19.30587, 20.2846),
+}
+# at k = 20 one such stone runs to its time limit in 10-11 min on one core: one stone, three
+# meshes
+REAL_STORM_K20 = ("real storm 18.3 mm, 3.4 + 19.3 m/s",)
+REAL_STORM_K20_REALISATIONS = (0.0, 0.002, -0.002)
+QUICK = {"classes": ["sphere 12 mm, 100 m/s"], "controls": ["sphere 12 mm, 100 m/s, no failure"]}
+
+
+def _storm_case(stone) -> dict:
+    g1, g2, tilt, vn, vt, angle = stone
+    return {
+        "g1": g1 * 1e-3,
+        "g2": g2 * 1e-3,
+        "tilt": math.radians(tilt),
+        "speed": vn,
+        "tangential_speed": vt,
+        "tangential_angle": math.radians(angle),
+    }
+
+
+def _spec(case: dict, k: float, **settings):
+    from hailfem.fem import SolverSettings
+    from hailfem.stone import stone_spec
+
+    c = dict(case)
+    return stone_spec(c.pop("g1"), size_factor=k, settings=SolverSettings.of(**settings), **c)
+
+
+def scatter(values) -> dict:
+    """Mean, sample standard deviation over the mean and range of one peak's realisations."""
+    v = np.asarray(values, dtype=float)
+    return {
+        "values": v.tolist(),
+        "mean": float(v.mean()),
+        "std_over_mean": float(v.std(ddof=1) / v.mean()),
+        "range_over_mean": float(np.ptp(v) / v.mean()),
+    }
+
+
+def evaluate(res: dict, check: Check, targets: bool = True) -> None:
+    """The checks; ``targets=False`` (the quick form) keeps the conservation checks only."""
+    for group, k_label in (("classes", "default"), ("controls", "control")):
+        for name, row in res[group].items():
+            k = row["size_factor"]
+            check(
+                f"{name}: the realisations at k = {k:g} are different meshes",
+                row["distinct_meshes"],
+                row["n_elements"],
+                "their worst elements differ",
+                reason="a scatter of one mesh with itself would be zero and say nothing",
+                kind="conservation",
+            )
+            for label, key in PEAKS.items():
+                s = row[key]
+                if k_label == "control":
+                    check(
+                        f"{name}: {label} peak over mesh realisations at k = {k:g}",
+                        s["std_over_mean"] <= CONTROL_TOL,
+                        f"{s['std_over_mean']:.2%} (range {s['range_over_mean']:.2%})",
+                        f"std within {CONTROL_TOL:.0%}",
+                        reason="the realisations change the element size by at most 0.6 %: "
+                        "without fracture the peak, a smooth function of the mesh, must "
+                        "barely move; what moves beyond this is the fracture's",
+                        kind="conservation",
+                        scope={"failure": "none"},
+                    )
+                    continue
+                if not targets:
+                    continue
+                two_sigma = 2.0 * s["std_over_mean"]
+                check(
+                    f"{name}: {label} peak, two standard deviations over mesh realisations "
+                    f"at k = {k:g}",
+                    two_sigma <= ONE_RUN_TARGET,
+                    f"{two_sigma:.1%} (std {s['std_over_mean']:.2%}, range "
+                    f"{s['range_over_mean']:.1%}; mean {s['mean']:.3f} kN)",
+                    f"within {ONE_RUN_TARGET:.0%}",
+                    reason="issue 17's 5 % for one run: a single run can sit anywhere in this "
+                    "scatter about the meshes' mean, so with two standard deviations above "
+                    "5 % the target cannot hold for one run even with no bias",
+                )
+    coarse, fine = res["real_storm"].get("6", {}), res["real_storm"].get("20", {})
+    for name in sorted(set(coarse) & set(fine)):
+        a, b = coarse[name]["peak_filtered_kN"], fine[name]["peak_filtered_kN"]
+        ratio = a["mean"] / b["mean"]
+        check(
+            f"{name}: filtered peak at k = 6 against k = 20 (means over meshes)",
+            abs(ratio - 1.0) <= ONE_RUN_TARGET,
+            f"{ratio - 1:+.0%} ({a['mean']:.3f} vs {b['mean']:.3f} kN)",
+            f"within {ONE_RUN_TARGET:.0%}",
+            reason="k = 6 is the mesh on which the real storm's 1000-field surrogate study runs "
+            "in minutes: its loads mean something only if they are the default mesh's",
+            scope="surrogate",
+        )
+    for k_key, rows in res["real_storm"].items():
+        stds = [row["peak_filtered_kN"]["std_over_mean"] for row in rows.values()]
+        if not stds:
+            continue
+        rms = float(np.sqrt(np.mean(np.square(stds))))
+        check(
+            f"real storm at k = {k_key}: filtered peak scatter over mesh realisations (RMS "
+            f"over {len(stds)} stones) against the surrogate's target",
+            rms <= SURROGATE_TARGET,
+            f"{rms:.1%} (per stone {', '.join(f'{s:.1%}' for s in stds)})",
+            f"within {SURROGATE_TARGET:.0%}",
+            reason="issue 19's 5 % RMS is measured against single FE runs held out: it cannot "
+            "be met where those runs scatter more than 5 % over meshes of the same stone",
+            scope="surrogate",
+        )
+
+
+def _row(done: dict, name: str, k: float, ds) -> dict:
+    ms = [done[(name, k, d)][0] for d in ds]
+    recs = [done[(name, k, d)][1] for d in ds]
+    return {
+        "size_factor": k,
+        "realisations_d": list(ds),
+        **{key: scatter([m[key] for m in ms]) for key in PEAKS.values()},
+        "n_elements": [m["n_elements"] for m in ms],
+        # equal element counts can still be different meshes: their worst elements differ
+        "distinct_meshes": len({r.stone["mesh_min_altitude_ratio"] for r in recs}) > 1,
+        "wall_s": [m["wall_s"] for m in ms],
+        "impulse_over_momentum": [m["impulse_over_momentum"] for m in ms],
+    }
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="one class and one control, k = 8")
+    ap.add_argument("--workers", type=int, default=2)
+    a = ap.parse_args(argv)
+    tip = study_module("tippmann2013")
+    classes = study_module("field_convergence").CLASSES
+    check = Check("mesh_scatter", scope="default", kind="target")
+    ds = QUICK_REALISATIONS if a.quick else REALISATIONS
+    k0 = 8.0 if a.quick else 20.0
+    names = QUICK["classes"] if a.quick else list(classes)
+    controls = QUICK["controls"] if a.quick else list(CONTROLS)
+    specs = {(n, k0, d): _spec(classes[n], k0 * (1 + d)) for n in names for d in ds}
+    specs.update(
+        {(n, k0, d): _spec(CONTROLS[n], k0 * (1 + d), failure="none") for n in controls for d in ds}
+    )
+    storm = (
+        {}
+        if a.quick
+        else {
+            6.0: (list(REAL_STORM), ds),
+            20.0: (list(REAL_STORM_K20), REAL_STORM_K20_REALISATIONS),
+        }
+    )
+    for k, (ns, dk) in storm.items():
+        specs.update(
+            {(n, k, d): _spec(_storm_case(REAL_STORM[n]), k * (1 + d)) for n in ns for d in dk}
+        )
+    with tip.Runs(1 if a.quick else a.workers) as runs:
+        done = runs(specs)
+    res = {
+        "realisations_d": list(ds),
+        "classes": {n: _row(done, n, k0, ds) for n in names},
+        "controls": {n: _row(done, n, k0, ds) for n in controls},
+        "real_storm": {
+            f"{k:g}": {n: _row(done, n, k, dk) for n in ns} for k, (ns, dk) in storm.items()
+        },
+    }
+    walls = [w for g in (res["classes"], res["controls"]) for r in g.values() for w in r["wall_s"]]
+    walls += [w for g in res["real_storm"].values() for r in g.values() for w in r["wall_s"]]
+    # the cost of the case, also when its runs come from the result store
+    res["wall_time_s"] = sum(walls) / (1 if a.quick else a.workers)
+    res["wall_time_definition"] = "sum of the runs' own wall times over the workers"
+    evaluate(res, check, targets=not a.quick)
+    rows = []
+    groups = [("classes", res["classes"]), ("controls", res["controls"])]
+    groups += [(f"real storm, k = {k}", g) for k, g in res["real_storm"].items()]
+    for _, group in groups:
+        for n, row in group.items():
+            f, m = row["peak_filtered_kN"], row["peak_mean50us_kN"]
+            rows.append(
+                [
+                    n,
+                    f"{row['size_factor']:g}",
+                    f"{f['mean']:.3f}",
+                    f"{f['std_over_mean']:.1%}",
+                    f"{f['range_over_mean']:.1%}",
+                    f"{m['mean']:.3f}",
+                    f"{m['std_over_mean']:.1%}",
+                    f"{np.mean(row['wall_s']):.1f}",
+                ]
+            )
+    report = (
+        "# Mesh scatter: one stone on six meshes of it\n\n"
+        f"Size factors k (1 + d), d = {', '.join(f'{d:+.1%}' for d in ds)}; peaks in kN; "
+        "std: sample standard deviation over the mean. `python validation/mesh_scatter/run.py`."
+        "\n\n"
+        + markdown_table(
+            [
+                "stone",
+                "k",
+                "filtered mean",
+                "filtered std",
+                "filtered range",
+                "50 us mean",
+                "50 us std",
+                "wall s per run",
+            ],
+            rows,
+        )
+    )
+    print(report)
+    if a.quick:
+        check.assert_all()
+        return {**res, "checks": check.items}
+    return finish(HERE, res, report, check)
+
+
+if __name__ == "__main__":
+    script_main(main)
