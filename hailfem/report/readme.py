@@ -207,8 +207,21 @@ def _symmetry_row() -> str:
             "default, field stone 12.8 mm, g2 5 mm, tilt 81 deg, 100 m/s (S0 stone 0): half "
             "model vs the full model, k = 20, peak_mean50us_kN",
         )
-        + " ([tippmann2013](validation/tippmann2013/report.md)) |"
+        + " ([tippmann2013](validation/tippmann2013/report.md)); in the means over six "
+        "meshes each, mirror against full: "
+        + "; ".join(_mirror_text(c) for c in _results("mesh_scatter")["checks"] if _is_mirror(c))
+        + " ([mesh_scatter](validation/mesh_scatter/report.md)) |"
     )
+
+
+def _is_mirror(c: dict) -> bool:
+    return "mirror model against the full model (means" in c["check"]
+
+
+def _mirror_text(c: dict) -> str:
+    """'Tippmann ball 50.8 mm filtered +6.7%' from a mesh_scatter mirror check."""
+    name, label = c["check"].split(" peak, mirror")[0].rsplit(": ", 1)
+    return f"{name.split(':')[0].split(',')[0]} {label} {c['value'].split(' (')[0]}"
 
 
 def _filter_row() -> str:

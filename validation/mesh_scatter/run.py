@@ -13,6 +13,9 @@ Each stone runs on six meshes, k (1 + d), d = 0, +-0.2 %, +-0.4 %, +0.6 %:
 * the nine classes of ``validation/field_convergence`` (g1 8-50.8 mm, 20-120 m/s, one
   oblique with friction) at the default k = 20; the target is issue 17's 5 % for one run,
   so two standard deviations of the scatter must lie within it;
+* three of them (the Tippmann ball, the 12 mm sphere, S0's stone 0), which the default runs
+  as quarter or half models, also as the full model on six meshes of its own: issue 17's
+  mirror against full within 5 %, in the means over meshes;
 * the Tippmann ball and the 12 mm sphere without failure (``--failure none``): the control,
   which must stay within 1 % (what moves beyond that is fracture, not the perturbation);
 * five stones of the real storm (Heymsfield 2020 fall speeds, 15 m/s wind, panel tilted
@@ -60,6 +63,12 @@ REAL_STORM = {
 REAL_STORM_K20 = ("real storm 18.3 mm, 3.4 + 19.3 m/s",)
 REAL_STORM_K20_REALISATIONS = (0.0, 0.002, -0.002)
 QUICK = {"classes": ["sphere 12 mm, 100 m/s"], "controls": ["sphere 12 mm, 100 m/s, no failure"]}
+# classes the default runs as a mirror model, run again as the full model on six meshes
+FULL_MODELS = (
+    "Tippmann ball 50.8 mm, 60.6 m/s",
+    "sphere 12 mm, 100 m/s",
+    "S0 stone 0: 12.8 mm, g2 5 mm, tilt 81 deg, 100 m/s",
+)
 
 
 def _storm_case(stone) -> dict:
@@ -74,12 +83,18 @@ def _storm_case(stone) -> dict:
     }
 
 
-def _spec(case: dict, k: float, **settings):
+def _spec(case: dict, k: float, symmetry: str = "auto", **settings):
     from hailfem.fem import SolverSettings
     from hailfem.stone import stone_spec
 
     c = dict(case)
-    return stone_spec(c.pop("g1"), size_factor=k, settings=SolverSettings.of(**settings), **c)
+    return stone_spec(
+        c.pop("g1"),
+        size_factor=k,
+        symmetry=symmetry,
+        settings=SolverSettings.of(**settings),
+        **c,
+    )
 
 
 def scatter(values) -> dict:
@@ -135,6 +150,33 @@ def evaluate(res: dict, check: Check, targets: bool = True) -> None:
                     "scatter about the meshes' mean, so with two standard deviations above "
                     "5 % the target cannot hold for one run even with no bias",
                 )
+    for name, full in res.get("full_models", {}).items():
+        mirror = res["classes"][name]
+        n = len(full["realisations_d"])
+        for label, key in PEAKS.items():
+            a, b = mirror[key], full[key]
+            diff = a["mean"] / b["mean"] - 1.0
+            # standard error of the difference of two means over n meshes each
+            se = float(np.hypot(a["std_over_mean"], b["std_over_mean"]) / np.sqrt(n))
+            check(
+                f"{name}: {label} peak, mirror model against the full model (means over "
+                f"{n} meshes each)",
+                abs(diff) <= ONE_RUN_TARGET,
+                f"{diff:+.1%} ({a['mean']:.3f} vs {b['mean']:.3f} kN; standard error {se:.1%})",
+                f"within {ONE_RUN_TARGET:.0%}",
+                reason="issue 17: the default's mirror and full models within 5 %; compared "
+                "in the mean over meshes, since one run of each scatters by the table's std",
+            )
+            check(
+                f"{name}: {label} peak, mirror model against the full model: no bias beyond "
+                "three standard errors",
+                abs(diff) <= 3.0 * se,
+                f"{diff:+.1%} against 3 x {se:.1%}",
+                "within 3 standard errors",
+                reason="a mirror model is exact by symmetry on a mirrored mesh "
+                "(tests/test_fem_symmetry_failure.py), but it allows only fracture that is "
+                "symmetric too: a difference beyond the mesh scatter is the bias that costs",
+            )
     coarse, fine = res["real_storm"].get("6", {}), res["real_storm"].get("20", {})
     for name in sorted(set(coarse) & set(fine)):
         a, b = coarse[name]["peak_filtered_kN"], fine[name]["peak_filtered_kN"]
@@ -165,11 +207,13 @@ def evaluate(res: dict, check: Check, targets: bool = True) -> None:
         )
 
 
-def _row(done: dict, name: str, k: float, ds) -> dict:
+def _row(done: dict, name: str, k, ds, size_factor: float | None = None) -> dict:
+    """One stone's realisations ``done[(name, k, d)]`` (``k``: the size factor, or a tag)."""
     ms = [done[(name, k, d)][0] for d in ds]
     recs = [done[(name, k, d)][1] for d in ds]
     return {
-        "size_factor": k,
+        "size_factor": k if size_factor is None else size_factor,
+        "symmetry": recs[0].stone.get("symmetry"),
         "realisations_d": list(ds),
         **{key: scatter([m[key] for m in ms]) for key in PEAKS.values()},
         "n_elements": [m["n_elements"] for m in ms],
@@ -196,6 +240,14 @@ def main(argv=None) -> dict:
     specs.update(
         {(n, k0, d): _spec(CONTROLS[n], k0 * (1 + d), failure="none") for n in controls for d in ds}
     )
+    fulls = [] if a.quick else list(FULL_MODELS)
+    specs.update(
+        {
+            (n, "full", d): _spec(classes[n], k0 * (1 + d), symmetry="full")
+            for n in fulls
+            for d in ds
+        }
+    )
     storm = (
         {}
         if a.quick
@@ -214,11 +266,17 @@ def main(argv=None) -> dict:
         "realisations_d": list(ds),
         "classes": {n: _row(done, n, k0, ds) for n in names},
         "controls": {n: _row(done, n, k0, ds) for n in controls},
+        "full_models": {n: _row(done, n, "full", ds, size_factor=k0) for n in fulls},
         "real_storm": {
             f"{k:g}": {n: _row(done, n, k, dk) for n in ns} for k, (ns, dk) in storm.items()
         },
     }
-    walls = [w for g in (res["classes"], res["controls"]) for r in g.values() for w in r["wall_s"]]
+    walls = [
+        w
+        for g in (res["classes"], res["controls"], res["full_models"])
+        for r in g.values()
+        for w in r["wall_s"]
+    ]
     walls += [w for g in res["real_storm"].values() for r in g.values() for w in r["wall_s"]]
     # the cost of the case, also when its runs come from the result store
     res["wall_time_s"] = sum(walls) / (1 if a.quick else a.workers)
@@ -226,6 +284,7 @@ def main(argv=None) -> dict:
     evaluate(res, check, targets=not a.quick)
     rows = []
     groups = [("classes", res["classes"]), ("controls", res["controls"])]
+    groups += [("full models", {f"{n} (full model)": r for n, r in res["full_models"].items()})]
     groups += [(f"real storm, k = {k}", g) for k, g in res["real_storm"].items()]
     for _, group in groups:
         for n, row in group.items():
