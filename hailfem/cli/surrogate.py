@@ -56,11 +56,14 @@ def _show(a: argparse.Namespace) -> int:
 
 
 def _check(a: argparse.Namespace) -> int:
+    from hailfem.cli.declared import from_args
     from hailfem.cli.field import parameters_from_args
     from hailfem.field import generate_ensemble
     from hailfem.plots import new_figure, save_figure
     from hailfem.surrogate.check import check_surrogate
+    from hailfem.surrogate.design import SurrogateOptions
 
+    from_args(SurrogateOptions, a)  # the study's options: checked, not used
     model, runner, sur = _load(a)
     from hailfem.atomic import output_dir
 
@@ -154,6 +157,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         "FE's own scatter, the floor of any held-out error (default 10; 0: none)",
     )
     p.add_argument("--out", default="surrogate-check", help="output folder")
+    from hailfem.cli.declared import add_declared
+    from hailfem.surrogate.design import SurrogateOptions
+
+    g = p.add_argument_group(
+        "the study's surrogate options: accepted, so that one set of options (or one --config) "
+        "serves a study and its check; the check reads none of them (a held-out stone slower "
+        "than the study's --surrogate-min-normal-speed lies outside the box and is refused)"
+    )
+    add_declared(g, SurrogateOptions)
     add_run_options(p)
     add_solver_options(p)
     p.set_defaults(func=_check)
