@@ -6,6 +6,15 @@ by FE.  A's exceedance P(F > 1, 2, 3 kN) must lie in B's 95 % CI and its lognorm
 parameters in B's CIs.  Then the interpolants compared on A's training table: scipy's
 thin-plate RBF against scikit-learn's Gaussian process (held-out error, fit time).
 
+C (issue 19): a real storm (Heymsfield 2020 fall speeds, 15 m/s wind, a panel tilted
+30 deg: oblique stones sliding with friction), 1000 fields with --surrogate from an empty
+cache at k = 6, the mesh on which it runs on this machine in minutes; then held out on
+fields of a seed it never saw (7), random stones and the stones with the largest predicted
+peaks (the top 1 % of 300 fields), both components, each held-out stone run again on a
+second mesh for the FE's own scatter (the floor of any held-out error,
+``validation/mesh_scatter``).  The same study at the default k = 20 is projected from the
+FE cost per stone that validation/mesh_scatter measured on this storm's stones.
+
     python validation/surrogate_study/run.py [--quick] [--fields 1000] [--fe-fields 100]
 
 --quick: 40 fields against 12, k = 8 (the test suite's form).
@@ -28,6 +37,7 @@ from hailfem.surrogate.design import SurrogateOptions
 from hailfem.validation import Check, finish, markdown_table, restamp, script_main
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
 TOLERANCE = SurrogateOptions().tolerance  # the default held-out peak error target
 
 
@@ -54,6 +64,105 @@ def study(out: Path, cache: Path, fields: int, extra: list[str]) -> tuple[dict, 
     )
     wall = time.perf_counter() - t0
     return json.loads((out / "study.json").read_text()), wall
+
+
+REAL_STORM = [
+    "--fall-speed",
+    "heymsfield2020",
+    "--wind",
+    "15",
+    "--panel-tilt",
+    "30",
+    "--surrogate-slow",
+    "bound",
+    "-k",
+    "6",
+]
+HELD_OUT = {  # name: surrogate check options
+    "random": ["--fields", "50", "--stones", "30", "--remesh", "30"],
+    "largest 1 %": ["--fields", "300", "--stones", "10", "--remesh", "10", "--largest"],
+}
+
+
+def surrogate_check(out: Path, cache: Path, extra: list[str]) -> dict:
+    env = {**os.environ, "HAILFEM_CACHE": str(cache)}
+    subprocess.run(
+        [sys.executable, "-m", "hailfem", "surrogate", "check", "--seed", "7", "--out", str(out)]
+        + ["--no-progress", *extra],
+        check=True,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    return json.loads((out / "surrogate_check.json").read_text())
+
+
+def real_storm(tmp: Path, fields: int) -> dict:
+    """Study C and its held-out checks (see the module's text)."""
+    cache = tmp / "cache-real-storm"
+    sc, wall = study(tmp / "C", cache, fields, ["--surrogate", *REAL_STORM])
+    held = {
+        name: surrogate_check(tmp / f"C-{i}", cache, [*REAL_STORM, *opts])
+        for i, (name, opts) in enumerate(HELD_OUT.items())
+    }
+    scatter = json.loads((ROOT / "validation" / "mesh_scatter" / "results.json").read_text())
+    k20 = scatter["real_storm"].get("20", {})
+    per_stone = [w for row in k20.values() for w in row["wall_s"]]
+    fe = sc["stone_counts"]["fe"]
+    return {
+        "options": REAL_STORM,
+        "wall_s": wall,
+        "stone_counts": sc["stone_counts"],
+        "surrogate": sc["surrogate"],
+        "held_out": held,
+        "default_mesh_projection": {
+            "fe_stones": fe,
+            "fe_wall_s_per_stone_k20": float(np.mean(per_stone)) if per_stone else None,
+            "fe_wall_s_per_stone_k20_source": "validation/mesh_scatter, this storm's stones "
+            "at k = 20, one core each",
+            "projected_hours_on_2_cores": fe * float(np.mean(per_stone)) / 2 / 3600
+            if per_stone
+            else None,
+        },
+    }
+
+
+def real_storm_checks(c: dict, check: Check) -> None:
+    check(
+        "real storm at k = 6: 1000-field surrogate study from an empty cache",
+        c["wall_s"] <= 600,
+        f"{c['wall_s']:.0f} s ({c['stone_counts']['fe']} FE stones)",
+        "<= 600 s",
+        scope="speed",
+        reason="issue 19's time target on the 2-core machine; at k = 6 (the default k = 20 is "
+        "projected beside it)",
+    )
+    for name, h in c["held_out"].items():
+        floor = h.get("fe_mesh_scatter")
+        for what, key in (
+            ("peak", "rms_peak_error"),
+            ("friction impulse", "rms_tangential_impulse_error"),
+        ):
+            rms = h[key]
+            check(
+                f"real storm at k = 6, held-out stones ({name}): RMS {what} error",
+                rms is not None and rms <= TOLERANCE,
+                f"{rms:.1%} over {h['held_out_stones']} stones"
+                + (f" (one FE run's scatter over meshes: {floor:.1%})" if floor else ""),
+                f"<= {TOLERANCE:.0%}",
+                reason="issue 19's target against FE stones of a seed the surrogate never saw",
+            )
+        if floor is not None:
+            beyond = h["rms_peak_error_beyond_mesh_scatter"]
+            check(
+                f"real storm at k = 6, held-out stones ({name}): RMS peak error beyond the FE's "
+                "own scatter over meshes",
+                beyond <= TOLERANCE,
+                f"{beyond:.1%} (held-out {h['rms_peak_error']:.1%}, FE scatter {floor:.1%})",
+                f"<= {TOLERANCE:.0%}",
+                reason="what the surrogate adds to the FE's own uncertainty: held out against "
+                "single FE runs, no surrogate can be closer than their scatter over meshes",
+            )
 
 
 def compare_methods(cache: Path) -> list[list]:
@@ -105,6 +214,52 @@ def _method_verdict(methods: list[list]) -> str:
     )
 
 
+def _storm_report(c: dict | None) -> str:
+    if c is None:
+        return ""
+    rows = []
+    for name, h in c["held_out"].items():
+        rows.append(
+            [
+                name,
+                h["held_out_stones"],
+                h["rms_peak_error"],
+                h["max_peak_error"],
+                h.get("rms_tangential_impulse_error"),
+                h.get("fe_mesh_scatter"),
+                h.get("rms_peak_error_beyond_mesh_scatter"),
+            ]
+        )
+    p = c["default_mesh_projection"]
+    projected = (
+        f"At the default k = 20 the same study would run its {p['fe_stones']} FE stones at "
+        f"{p['fe_wall_s_per_stone_k20']:.0f} s each ({p['fe_wall_s_per_stone_k20_source']}): "
+        f"about {p['projected_hours_on_2_cores']:.1f} h on 2 cores.\n"
+        if p["fe_wall_s_per_stone_k20"]
+        else ""
+    )
+    return (
+        "\n## C: a real storm (k = 6)\n\n"
+        f"`hailfem study {' '.join(c['options'])} --surrogate`, 1000 fields from an empty cache: "
+        f"{c['wall_s']:.0f} s, {c['stone_counts']['fe']} FE stones, "
+        f"{c['stone_counts']['predicted']} predicted; leave-one-out RMS peak error "
+        f"{c['surrogate']['held_out_rms_peak_error']:.1%}.  {projected}\n"
+        + markdown_table(
+            [
+                "held-out stones (seed 7)",
+                "n",
+                "RMS peak error",
+                "max",
+                "RMS friction impulse error",
+                "one FE run's scatter over meshes",
+                "peak error beyond it",
+            ],
+            rows,
+        )
+        + "\n"
+    )
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
@@ -137,6 +292,7 @@ def main(argv=None) -> dict:
         sa, wall_a = study(tmp / "A", cache, n_sur, ["--surrogate", *extra])
         sb, wall_b = study(tmp / "B", cache, n_fe, extra)
         methods = compare_methods(cache)
+        storm = None if a.quick else real_storm(tmp, n_sur)
     sur = sa["surrogate"]
     rows = []
     for ea, eb in zip(sa["exceedance"], sb["exceedance"], strict=True):
@@ -170,6 +326,8 @@ def main(argv=None) -> dict:
             f"{ma[q]:.4g} vs FE {mb[q]:.4g} [{lo:.4g}, {hi:.4g}]",
             "inside the CI",
         )
+    if storm is not None:
+        real_storm_checks(storm, check)
     if not a.quick:
         check(
             "1000-field surrogate study from an empty cache",
@@ -206,6 +364,7 @@ def main(argv=None) -> dict:
             },
         },
         "methods": methods,
+        "real_storm": storm,
     }
     if not a.quick:
         report = (
@@ -235,6 +394,7 @@ def main(argv=None) -> dict:
             )
             + "\n\n"
             + _method_verdict(methods)
+            + _storm_report(storm)
         )
         return finish(HERE, results, report, check)
     check.assert_all()
