@@ -211,13 +211,14 @@ def test_study_with_surrogate_then_show_and_check(tmp_path, monkeypatch, capsys)
     r = json.loads((chk / "surrogate_check.json").read_text())
     assert r["held_out_stones"] >= 3
     assert r["rms_peak_error"] <= max(3 * held, 0.05)
-    # the floor: every held-out stone (at most 10) ran again on a second mesh of it, a
-    # different mesh (another peak), and the scatter is what the pairs say
+    # the floor: every held-out stone (at most 10) ran again on another mesh of it (another
+    # mesh for certain: its fingerprint differs), and the scatter is what the pairs say
     n = r["fe_mesh_scatter_stones"]
-    assert n == min(r["held_out_stones"], 10)
-    a = np.array(r["fe_peak_kN"][:n])
+    assert n == len(r["remeshed_of"]) and 0 < n <= min(r["held_out_stones"], 10)
+    a = np.array(r["fe_peak_kN"])[r["remeshed_of"]]
     b = np.array(r["remeshed_peak_kN"])
-    assert np.any(a != b)
+    assert np.all(a != b)  # another mesh, another peak
+    assert np.all(np.abs(a - b) < 0.5 * (a + b))  # the same stone: not another stone's peak
     pairs = np.abs(a - b) / (np.sqrt(2) * (a + b) / 2)
     assert r["fe_mesh_scatter"] == pytest.approx(np.sqrt(np.mean(pairs**2)), rel=1e-12)
     beyond = r["rms_peak_error_beyond_mesh_scatter"]
@@ -231,9 +232,13 @@ def test_study_with_surrogate_then_show_and_check(tmp_path, monkeypatch, capsys)
     )
     t = json.loads((top / "surrogate_check.json").read_text())
     assert t["selection"] == "largest predicted peaks" and "fe_mesh_scatter" not in t
-    assert min(t["predicted_peak_kN"]) >= max(
-        p for p in r["predicted_peak_kN"] if p not in t["predicted_peak_kN"]
-    )
+    assert t["candidates_inside_the_box"] == r["candidates_inside_the_box"]
+    # the same prediction of the same stone, matched by key: none of the random draw that
+    # the largest left out is predicted above them
+    top_keys = set(t["held_out_keys"])
+    pairs = zip(r["held_out_keys"], r["predicted_peak_kN"], strict=True)
+    rest = [p for k, p in pairs if k not in top_keys]
+    assert all(p <= min(t["predicted_peak_kN"]) * (1 + 1e-9) for p in rest)
 
 
 def test_surrogate_refuses_slow_sliding_stones_in_one_line(tmp_path, monkeypatch, capsys):

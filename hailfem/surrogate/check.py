@@ -9,9 +9,12 @@ and, for a surrogate of stones sliding with friction, the friction impulse (its 
 The floor: held out against single FE runs, no surrogate can be closer than those runs are
 to the same stone on another mesh of it (``validation/mesh_scatter``: about 20 % at k = 6
 on real-storm stones).  The first ``remesh`` held-out stones therefore also run on a second
-mesh, at size factor k (1 + :data:`REMESH_D`); the scatter of one run is estimated from
-the pairs, ``RMS |F_a - F_b| / (sqrt 2 mean)``, and reported beside the held-out error with
-the part of that error it does not explain, ``sqrt(max(rms^2 - scatter^2, 0))``.
+mesh (:func:`remeshed`: another mesh for certain, by its fingerprint); the scatter of one
+run is estimated from the pairs, ``RMS |F_a - F_b| / (sqrt 2 mean)`` (with 10 pairs itself
+uncertain by about a quarter), and reported beside the held-out error with the part of that
+error it does not explain, ``sqrt(max(rms^2 - scatter^2, 0))``.  Held out by ``largest``
+predicted peak, the stones are those the surrogate overestimates more often than not: that
+selection is part of their error.
 """
 
 from __future__ import annotations
@@ -30,10 +33,12 @@ from hailfem.stone.spec import StoneModel
 from hailfem.surrogate.features import features_of
 from hailfem.surrogate.model import Surrogate
 
-__all__ = ["SurrogateCheck", "check_surrogate", "load_surrogate", "REMESH_D"]
+__all__ = ["SurrogateCheck", "check_surrogate", "load_surrogate", "remeshed", "REMESH_DS"]
 
-# the second mesh of a stone: the same stone and resolution, every node placed afresh
-REMESH_D = 0.004
+# the second mesh of a stone: size factor k (1 + d) for the first d that gives gmsh another
+# mesh (a few tenths of a percent can give the very same one); 2 % changes the resolution by
+# less than any fracture scatter validation/mesh_scatter measured
+REMESH_DS = (0.02, -0.02, 0.04)
 
 
 def load_surrogate(model: StoneModel, store: ResultStore) -> Surrogate | None:
@@ -67,8 +72,11 @@ class SurrogateCheck:
     trained_on: int
     fe_tangential_Ns: np.ndarray | None = None
     predicted_tangential_Ns: np.ndarray | None = None
-    remeshed_peak_N: np.ndarray | None = None  # (r,) the first r stones on a second mesh
+    remeshed_peak_N: np.ndarray | None = None  # (r,) stones run again on another mesh
     selection: str = "random"  # or "largest predicted peaks"
+    remeshed_of: np.ndarray | None = None  # (r,) which held-out stone each of those is
+    keys: tuple[str, ...] = ()  # the held-out stones' cache keys
+    pool: int = 0  # held-out candidates inside the box, the stones were drawn from
 
     @property
     def mesh_scatter(self) -> float | None:
@@ -76,7 +84,7 @@ class SurrogateCheck:
         the remeshed pairs; None without any."""
         if self.remeshed_peak_N is None or not len(self.remeshed_peak_N):
             return None
-        a, b = self.fe_peak_N[: len(self.remeshed_peak_N)], self.remeshed_peak_N
+        a, b = self.fe_peak_N[self.remeshed_of], self.remeshed_peak_N
         d = np.abs(a - b) / (np.sqrt(2.0) * 0.5 * (a + b))
         return float(np.sqrt(np.mean(d**2)))
 
@@ -97,6 +105,8 @@ class SurrogateCheck:
         d = {
             "held_out_stones": int(e.size),
             "selection": self.selection,
+            "candidates_inside_the_box": self.pool,
+            "held_out_keys": list(self.keys),
             "outside_the_box_refused": self.outside,
             "trained_on": self.trained_on,
             "rms_peak_error": float(np.sqrt(np.mean(e**2))) if e.size else None,
@@ -113,11 +123,13 @@ class SurrogateCheck:
                     "fe_mesh_scatter_stones": int(len(self.remeshed_peak_N)),
                     "fe_mesh_scatter_definition": "one FE run's scatter over meshes of the "
                     f"same stone: RMS |F_a - F_b| / (sqrt 2 mean) of held-out stones run "
-                    f"again at size factor k (1 + {REMESH_D:g})",
+                    f"again on another mesh (size factor k (1 + d), the first d of "
+                    f"{REMESH_DS} that changes the mesh)",
                     "rms_peak_error_beyond_mesh_scatter": float(
                         np.sqrt(max(rms**2 - scatter**2, 0.0))
                     ),
                     "remeshed_peak_kN": (self.remeshed_peak_N * 1e-3).tolist(),
+                    "remeshed_of": self.remeshed_of.tolist(),
                 }
             )
         et = self.tangential_errors
@@ -170,13 +182,16 @@ def check_surrogate(
     empty = np.zeros((0, 2)) if sur.tangential else None
     if not pick:
         return SurrogateCheck(np.zeros(0), np.zeros(0), int((~inside).sum()), sur.n, empty, empty)
-    again = [remeshed(s) for s in pick[:remesh]]
+    pairs = [(i, remeshed(s)) for i, s in enumerate(pick[:remesh])]
+    pairs = [(i, s) for i, s in pairs if s is not None]
+    again = [s for _, s in pairs]
     records, _ = run_stones(
         pick + again, executor, store, progress=None, label="held-out FE stones"
     )
     name = model.settings.output.force_filter
     fe = np.array([records[s.key()].peak(name) for s in pick])
-    fe_again = np.array([records[s.key()].peak(name) for s in again]) if remesh else None
+    fe_again = np.array([records[s.key()].peak(name) for s in again]) if again else None
+    of = np.array([i for i, _ in pairs], dtype=int) if again else None
     pulses = sur.pulses(*_params(pick).T)
     pred = np.array([p.peak_N for p in pulses])
     fe_t = pred_t = None
@@ -186,20 +201,38 @@ def check_surrogate(
         )
         pred_t = np.array([p.tangential_Ns for p in pulses], dtype=float)
     selection = "largest predicted peaks" if largest else "random"
-    return SurrogateCheck(fe, pred, int((~inside).sum()), sur.n, fe_t, pred_t, fe_again, selection)
+    return SurrogateCheck(
+        fe,
+        pred,
+        int((~inside).sum()),
+        sur.n,
+        fe_t,
+        pred_t,
+        fe_again,
+        selection,
+        of,
+        tuple(s.key() for s in pick),
+        len(pool),
+    )
 
 
 def remeshed(spec):
-    """``spec`` on a second mesh: size factor k (1 + :data:`REMESH_D`)."""
+    """``spec`` on another mesh of the same stone: size factor k (1 + d) for the first d of
+    :data:`REMESH_DS` inside the allowed range whose mesh differs; None if none does."""
     from dataclasses import replace
 
+    from hailfem.mesh import mesh_stone
+
     mesh = spec.model.mesh
-    return replace(
-        spec,
-        model=replace(
-            spec.model, mesh=replace(mesh, size_factor=mesh.size_factor * (1 + REMESH_D))
-        ),
-    )
+    own = mesh_stone(spec.mesh_spec()).fingerprint
+    for d in REMESH_DS:
+        k = mesh.size_factor * (1 + d)
+        if not 4.0 <= k <= 200.0:
+            continue
+        other = replace(spec, model=replace(spec.model, mesh=replace(mesh, size_factor=k)))
+        if mesh_stone(other.mesh_spec()).fingerprint != own:
+            return other
+    return None
 
 
 def _params(specs) -> np.ndarray:
