@@ -96,3 +96,16 @@ def test_cache_reuses_and_scales(tmp_path):
     assert len(list((tmp_path / "cache" / "meshes").glob("*.msh"))) == 1
     np.testing.assert_allclose(b.points, 2 * a.points, rtol=1e-12)
     np.testing.assert_array_equal(b.tets, a.tets)
+
+
+def test_fingerprint_tells_the_same_mesh_from_another():
+    """Size factors 1 % apart can give gmsh the very same mesh (this quarter sphere at k = 6
+    and 6.06): the fingerprint says so, scale-free (g1 20 and 30 mm), and tells a mesh of
+    another size (k = 8) apart."""
+    same = [
+        mesh_stone(MeshSpec(g1, g1, size_factor=k, symmetry="quarter")).fingerprint
+        for g1, k in ((0.02, 6.0), (0.03, 6.0), (0.02, 6.06))
+    ]
+    assert len(set(same)) == 1
+    other = mesh_stone(MeshSpec(0.02, 0.02, size_factor=8.0, symmetry="quarter"))
+    assert other.fingerprint != same[0]
