@@ -102,10 +102,12 @@ def test_fingerprint_tells_the_same_mesh_from_another():
     """Size factors 1 % apart can give gmsh the very same mesh (this quarter sphere at k = 6
     and 6.06): the fingerprint says so, scale-free (g1 20 and 30 mm), and tells a mesh of
     another size (k = 8) apart."""
+    from hailfem.surrogate.check import mesh_fingerprint
+
     same = [
-        mesh_stone(MeshSpec(g1, g1, size_factor=k, symmetry="quarter")).fingerprint
+        mesh_fingerprint(mesh_stone(MeshSpec(g1, g1, size_factor=k, symmetry="quarter")))
         for g1, k in ((0.02, 6.0), (0.03, 6.0), (0.02, 6.06))
     ]
     assert len(set(same)) == 1
     other = mesh_stone(MeshSpec(0.02, 0.02, size_factor=8.0, symmetry="quarter"))
-    assert other.fingerprint != same[0]
+    assert mesh_fingerprint(other) != same[0]

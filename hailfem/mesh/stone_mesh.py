@@ -45,16 +45,6 @@ class StoneMesh:
         """Volume of the tessellation (m^3); a little below the exact spheroid's."""
         return float(tet_volumes(self.points, self.tets).sum())
 
-    @property
-    def fingerprint(self) -> str:
-        """sha256 of the scale-free mesh (nodes over g1, to 1e-9, and tets): two size
-        factors a little apart can give gmsh the very same mesh, and this tells."""
-        import hashlib
-
-        h = hashlib.sha256(np.round(self.points / self.spec.major, 9).tobytes())
-        h.update(np.ascontiguousarray(self.tets, dtype=np.int64).tobytes())
-        return h.hexdigest()[:16]
-
 
 def _boundary_nodes(mesh, name: str) -> np.ndarray:
     facets = (mesh.boundaries or {}).get(name)

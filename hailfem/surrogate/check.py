@@ -9,7 +9,7 @@ and, for a surrogate of stones sliding with friction, the friction impulse (its 
 The floor: held out against single FE runs, no surrogate can be closer than those runs are
 to the same stone on another mesh of it (``validation/mesh_scatter``: about 20 % at k = 6
 on real-storm stones).  The first ``remesh`` held-out stones therefore also run on a second
-mesh (:func:`remeshed`: another mesh for certain, by its fingerprint); the scatter of one
+mesh (:func:`remeshed`: another mesh for certain, by :func:`mesh_fingerprint`); the scatter of one
 run is estimated from the pairs, ``RMS |F_a - F_b| / (sqrt 2 mean)`` (with 10 pairs itself
 uncertain by about a quarter), and reported beside the held-out error with the part of that
 error it does not explain, ``sqrt(max(rms^2 - scatter^2, 0))``.  Held out by ``largest``
@@ -33,7 +33,14 @@ from hailfem.stone.spec import StoneModel
 from hailfem.surrogate.features import features_of
 from hailfem.surrogate.model import Surrogate
 
-__all__ = ["SurrogateCheck", "check_surrogate", "load_surrogate", "remeshed", "REMESH_DS"]
+__all__ = [
+    "SurrogateCheck",
+    "check_surrogate",
+    "load_surrogate",
+    "mesh_fingerprint",
+    "remeshed",
+    "REMESH_DS",
+]
 
 # the second mesh of a stone: size factor k (1 + d) for the first d that gives gmsh another
 # mesh (a few tenths of a percent can give the very same one); 2 % changes the resolution by
@@ -216,6 +223,18 @@ def check_surrogate(
     )
 
 
+def mesh_fingerprint(mesh) -> str:
+    """sha256 (16 hex) of a :class:`hailfem.mesh.StoneMesh`, scale-free (nodes over g1, to
+    1e-9, and tets): size factors a little apart can give gmsh the very same mesh, and this
+    tells.  (Kept out of ``hailfem/mesh``, whose sources key the result store: it changes no
+    mesh and no result.)"""
+    import hashlib
+
+    h = hashlib.sha256(np.round(mesh.points / mesh.spec.major, 9).tobytes())
+    h.update(np.ascontiguousarray(mesh.tets, dtype=np.int64).tobytes())
+    return h.hexdigest()[:16]
+
+
 def remeshed(spec):
     """``spec`` on another mesh of the same stone: size factor k (1 + d) for the first d of
     :data:`REMESH_DS` inside the allowed range whose mesh differs; None if none does."""
@@ -224,13 +243,13 @@ def remeshed(spec):
     from hailfem.mesh import mesh_stone
 
     mesh = spec.model.mesh
-    own = mesh_stone(spec.mesh_spec()).fingerprint
+    own = mesh_fingerprint(mesh_stone(spec.mesh_spec()))
     for d in REMESH_DS:
         k = mesh.size_factor * (1 + d)
         if not 4.0 <= k <= 200.0:
             continue
         other = replace(spec, model=replace(spec.model, mesh=replace(mesh, size_factor=k)))
-        if mesh_stone(other.mesh_spec()).fingerprint != own:
+        if mesh_fingerprint(mesh_stone(other.mesh_spec())) != own:
             return other
     return None
 
