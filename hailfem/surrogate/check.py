@@ -224,13 +224,14 @@ def check_surrogate(
 
 
 def mesh_fingerprint(mesh) -> str:
-    """sha256 (16 hex) of a :class:`hailfem.mesh.StoneMesh`, scale-free (nodes over g1, to
-    1e-9, and tets): size factors a little apart can give gmsh the very same mesh, and this
-    tells.  (Kept out of ``hailfem/mesh``, whose sources key the result store: it changes no
-    mesh and no result.)"""
+    """sha256 (16 hex) of a :class:`hailfem.mesh.StoneMesh`'s connectivity and node count:
+    size factors a little apart can give gmsh the very same mesh (nodes equal to 1e-11,
+    which no rounding of the coordinates reliably merges), and this tells; two different
+    gmsh meshes never share their tets.  (Kept out of ``hailfem/mesh``, whose sources key the
+    result store: it changes no mesh and no result.)"""
     import hashlib
 
-    h = hashlib.sha256(np.round(mesh.points / mesh.spec.major, 9).tobytes())
+    h = hashlib.sha256(str(len(mesh.points)).encode())
     h.update(np.ascontiguousarray(mesh.tets, dtype=np.int64).tobytes())
     return h.hexdigest()[:16]
 
