@@ -12,6 +12,11 @@ run).  Normal impacts are unchanged by construction (|v| = v_n): one is run to s
 two are bit-identical.  Targets: the normal and tangential impulses within 0.2 % of the
 longer run (issue 17), the filtered and 1 us-mean peaks unchanged.
 
+The real storm's stones (``validation/mesh_scatter``: 13-24 mm at 1.3-5.5 m/s normal and
+18-20 m/s along a tilted panel) crack, and their pieces strike the panel again as they slide
+and turn.  They run at k = 6 with the default and followed to their time limit (3 g1/v_n),
+against the same 0.2 %.
+
     python validation/end_of_load/run.py [--quick]
 """
 
@@ -42,6 +47,11 @@ STONES = {
     "grazing sphere 13 mm, 0.85 + 17.7 m/s": (13.0, 0.0, 0.0, 0.85, 17.7),
 }
 QUICK = ["grazing sphere 13 mm, 0.85 + 17.7 m/s", "sphere 12 mm, 100 m/s (normal)"]
+# the real storm's stones (validation/mesh_scatter: g1, g2 mm, tilt deg, normal and
+# tangential speed m/s, tangential angle deg): they crack and their pieces chatter along the
+# panel; at k = 6 (one run to the time limit of 3 g1/v_n costs up to 30 s here, at k = 20
+# 10 min), the default against the same run followed to its time limit
+REAL_STORM_K = 6.0
 IMPULSE_TOL = 0.002  # issue 17: the impulse within 0.2 % of the run that follows the pile
 PEAK_TOL = 1e-6  # the same steps up to the peak: equal to rounding
 
@@ -101,7 +111,46 @@ def _one(stone, k: float, long: bool) -> dict:
     }
 
 
+def _to_time_limit(stone, k: float, to_limit: bool) -> dict:
+    """A real-storm stone with the default end, or followed to its time limit."""
+    g1, g2, tilt, vn, vt, angle = stone
+    settings = SolverSettings.of(quiet_time_factor=10.0) if to_limit else SolverSettings()
+    spec = stone_spec(
+        g1 * 1e-3,
+        g2 * 1e-3,
+        np.radians(tilt),
+        vn,
+        vt,
+        tangential_angle=np.radians(angle),
+        size_factor=k,
+        settings=settings,
+    )
+    r = simulate_stone(spec)
+    s = r.summary
+    return {
+        "impulse_Ns": s.impulse_Ns,
+        "tangential_impulse_Ns": float(np.hypot(*s.tangential_impulse_Ns)),
+        "peak_filtered_kN": s.peak_force_kN[r.impact.filter_name],
+        "simulated_ms": s.simulated_time_ms,
+        "solver_s": s.solver_time_s,
+        "end_reason": s.end_reason,
+    }
+
+
 def evaluate(res: dict, check: Check) -> None:
+    for name, run in res.get("real_storm", {}).items():
+        new, old = run["default"], run["to the time limit"]
+        for what, key in (("normal", "impulse_Ns"), ("tangential", "tangential_impulse_Ns")):
+            d = new[key] / old[key] - 1.0
+            check(
+                f"{name} (k = {res['real_storm_k']:g}): {what} impulse against the run followed "
+                "to its time limit",
+                abs(d) <= IMPULSE_TOL,
+                f"{d:+.3%} ({new['simulated_ms']:.2f} against {old['simulated_ms']:.2f} ms)",
+                f"within {IMPULSE_TOL:.1%}",
+                reason="issue 17's bound against the run that follows the pile: the real "
+                "storm's pieces strike again after the quiet time",
+            )
     for name, run in res["stones"].items():
         new, old = run["default"], run["before"]
         if name.endswith("(normal)"):
@@ -160,6 +209,18 @@ def main(argv=None) -> dict:
             "default": _one(STONES[name], k, long=False),
             "before": _one(STONES[name], k, long=True),
         }
+    if not a.quick:
+        from hailfem.validation import study_module
+
+        storm = study_module("mesh_scatter").REAL_STORM
+        res["real_storm_k"] = REAL_STORM_K
+        res["real_storm"] = {
+            name: {
+                "default": _to_time_limit(stone, REAL_STORM_K, False),
+                "to the time limit": _to_time_limit(stone, REAL_STORM_K, True),
+            }
+            for name, stone in storm.items()
+        }
     evaluate(res, check)
     rows = []
     for name, run in res["stones"].items():
@@ -167,6 +228,18 @@ def main(argv=None) -> dict:
         rows.append(
             [
                 name,
+                f"{new['simulated_ms']:.3f} / {old['simulated_ms']:.3f}",
+                f"{new['solver_s']:.2f} / {old['solver_s']:.2f}",
+                f"{new['impulse_Ns'] / old['impulse_Ns'] - 1:+.4%}",
+                f"{new['peak_filtered_kN'] / old['peak_filtered_kN'] - 1:+.1e}",
+                new["end_reason"],
+            ]
+        )
+    for name, run in res.get("real_storm", {}).items():
+        new, old = run["default"], run["to the time limit"]
+        rows.append(
+            [
+                f"{name} (k = {REAL_STORM_K:g}; before: to its time limit)",
                 f"{new['simulated_ms']:.3f} / {old['simulated_ms']:.3f}",
                 f"{new['solver_s']:.2f} / {old['solver_s']:.2f}",
                 f"{new['impulse_Ns'] / old['impulse_Ns'] - 1:+.4%}",

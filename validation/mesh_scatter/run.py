@@ -1,14 +1,16 @@
 """Mesh scatter: how far one run's peak sits from the same stone on another mesh of it.
 
-A stone meshed at size factor k (1 + d) for d of a few tenths of a percent is the same
-stone at the same resolution on a different mesh (gmsh places every node afresh).  Without
+A stone meshed at size factor k (1 + d) for d of a few tenths of a percent to 2 % is the
+same stone at (nearly) the same resolution on a different mesh; sizes that close can also
+give gmsh the very same mesh, so each mesh counts once, by its fingerprint.  Without
 fracture the peak is a smooth function of the mesh and barely moves; with the crushed-ice
 default, which elements crack first is decided element by element, and the peak moves.
 That scatter is part of every single run's error against the converged value, and it is a
 floor for a surrogate fitted to single FE runs: held out against single runs, no surrogate
 can predict which mesh a stone happened to run on.
 
-Each stone runs on six meshes, k (1 + d), d = 0, +-0.2 %, +-0.4 %, +0.6 %:
+Each stone runs on six different meshes, the first six d of 0, +-0.2 %, +-0.4 %, +0.6 %,
++-1 %, +-1.5 %, +-2 % whose meshes differ:
 
 * the nine classes of ``validation/field_convergence`` (g1 8-50.8 mm, 20-120 m/s, one
   oblique with friction) at the default k = 20; the target is issue 17's 5 % for one run,
@@ -20,8 +22,8 @@ Each stone runs on six meshes, k (1 + d), d = 0, +-0.2 %, +-0.4 %, +0.6 %:
   which must stay within 1 % (what moves beyond that is fracture, not the perturbation);
 * five stones of the real storm (Heymsfield 2020 fall speeds, 15 m/s wind, panel tilted
   30 deg: 1.3-5.5 m/s normal, 18-20 m/s along the panel, friction 0.1) at k = 6, the mesh
-  its 1000-field surrogate study runs on in 10 min, and one of them on three meshes at
-  k = 20 (each run 10-11 min on one core), against issue 19's 5 % surrogate target.
+  its 1000-field surrogate study runs on in 10 min, and one of them at k = 20 on the meshes
+  of d = 0, +-0.2 % (each run 3-11 min on one core), against issue 19's 5 % surrogate target.
 
     python validation/mesh_scatter/run.py [--quick] [--workers N]
 """
@@ -38,8 +40,12 @@ from hailfem.validation import Check, finish, markdown_table, script_main, study
 
 HERE = Path(__file__).resolve().parent
 
-REALISATIONS = (0.0, 0.002, -0.002, 0.004, -0.004, 0.006)  # d of k (1 + d)
-QUICK_REALISATIONS = (0.0, 0.004, -0.004)
+# d of k (1 + d), tried in turn until six give six different meshes: sizes a few tenths of a
+# percent apart can give gmsh the very same mesh (the meshes' fingerprints tell)
+CANDIDATE_DS = (0.0, 0.002, -0.002, 0.004, -0.004, 0.006, 0.01, -0.01, 0.015, -0.015, 0.02, -0.02)
+N_MESHES = 6
+QUICK_N_MESHES = 3
+MIN_MESHES = 3  # fewer distinct meshes than this say nothing about a scatter
 ONE_RUN_TARGET = 0.05  # issue 17: the default within 5 % on every field stone
 SURROGATE_TARGET = 0.05  # issue 19: held-out RMS error of the surrogate
 CONTROL_TOL = 0.01
@@ -61,7 +67,7 @@ REAL_STORM = {
 # at k = 20 one such stone runs to its time limit in 10-11 min on one core: one stone, three
 # meshes
 REAL_STORM_K20 = ("real storm 18.3 mm, 3.4 + 19.3 m/s",)
-REAL_STORM_K20_REALISATIONS = (0.0, 0.002, -0.002)
+REAL_STORM_K20_CANDIDATES = (0.0, 0.002, -0.002)
 QUICK = {"classes": ["sphere 12 mm, 100 m/s"], "controls": ["sphere 12 mm, 100 m/s, no failure"]}
 # classes the default runs as a mirror model, run again as the full model on six meshes
 FULL_MODELS = (
@@ -97,6 +103,26 @@ def _spec(case: dict, k: float, symmetry: str = "auto", **settings):
     )
 
 
+def _ds(ds) -> str:
+    return ", ".join(f"{d:+.1%}" for d in ds)
+
+
+def distinct_meshes(spec_of, candidates, n: int) -> tuple[float, ...]:
+    """The first ``n`` of ``candidates`` (d) whose specs ``spec_of(d)`` give different meshes."""
+    from hailfem.mesh import mesh_stone
+    from hailfem.surrogate.check import mesh_fingerprint
+
+    seen, chosen = set(), []
+    for d in candidates:
+        fp = mesh_fingerprint(mesh_stone(spec_of(d).mesh_spec()))
+        if fp not in seen:
+            seen.add(fp)
+            chosen.append(d)
+        if len(chosen) == n:
+            break
+    return tuple(chosen)
+
+
 def scatter(values) -> dict:
     """Mean, sample standard deviation over the mean and range of one peak's realisations."""
     v = np.asarray(values, dtype=float)
@@ -114,11 +140,12 @@ def evaluate(res: dict, check: Check, targets: bool = True) -> None:
         for name, row in res[group].items():
             k = row["size_factor"]
             check(
-                f"{name}: the realisations at k = {k:g} are different meshes",
-                row["distinct_meshes"],
-                row["n_elements"],
-                "their worst elements differ",
-                reason="a scatter of one mesh with itself would be zero and say nothing",
+                f"{name}: different meshes at k = {k:g}",
+                row["distinct_meshes"] >= MIN_MESHES,
+                f"{row['distinct_meshes']} (d = {_ds(row['realisations_d'])})",
+                f">= {MIN_MESHES}",
+                reason="a scatter over fewer meshes says nothing; each counts once (by its "
+                "fingerprint: sizes a few tenths of a percent apart can give the same mesh)",
                 kind="conservation",
             )
             for label, key in PEAKS.items():
@@ -150,6 +177,19 @@ def evaluate(res: dict, check: Check, targets: bool = True) -> None:
                     "scatter about the meshes' mean, so with two standard deviations above "
                     "5 % the target cannot hold for one run even with no bias",
                 )
+    extra = [(f"{n} (full model)", r) for n, r in res.get("full_models", {}).items()]
+    extra += [(n, r) for g in res["real_storm"].values() for n, r in g.items()]
+    for name, row in extra:
+        k = row["size_factor"]
+        check(
+            f"{name}: different meshes at k = {k:g}",
+            row["distinct_meshes"] >= MIN_MESHES,
+            f"{row['distinct_meshes']} (d = {_ds(row['realisations_d'])})",
+            f">= {MIN_MESHES}",
+            reason="a scatter over fewer meshes says nothing; each counts once (by its "
+            "fingerprint: sizes a few tenths of a percent apart can give the same mesh)",
+            kind="conservation",
+        )
     for name, full in res.get("full_models", {}).items():
         mirror = res["classes"][name]
         n = len(full["realisations_d"])
@@ -217,8 +257,7 @@ def _row(done: dict, name: str, k, ds, size_factor: float | None = None) -> dict
         "realisations_d": list(ds),
         **{key: scatter([m[key] for m in ms]) for key in PEAKS.values()},
         "n_elements": [m["n_elements"] for m in ms],
-        # equal element counts can still be different meshes: their worst elements differ
-        "distinct_meshes": len({r.stone["mesh_min_altitude_ratio"] for r in recs}) > 1,
+        "distinct_meshes": len(ds),
         "wall_s": [m["wall_s"] for m in ms],
         "impulse_over_momentum": [m["impulse_over_momentum"] for m in ms],
     }
@@ -232,45 +271,55 @@ def main(argv=None) -> dict:
     tip = study_module("tippmann2013")
     classes = study_module("field_convergence").CLASSES
     check = Check("mesh_scatter", scope="default", kind="target")
-    ds = QUICK_REALISATIONS if a.quick else REALISATIONS
+    n_meshes = QUICK_N_MESHES if a.quick else N_MESHES
     k0 = 8.0 if a.quick else 20.0
     names = QUICK["classes"] if a.quick else list(classes)
     controls = QUICK["controls"] if a.quick else list(CONTROLS)
-    specs = {(n, k0, d): _spec(classes[n], k0 * (1 + d)) for n in names for d in ds}
-    specs.update(
-        {(n, k0, d): _spec(CONTROLS[n], k0 * (1 + d), failure="none") for n in controls for d in ds}
-    )
     fulls = [] if a.quick else list(FULL_MODELS)
-    specs.update(
-        {
-            (n, "full", d): _spec(classes[n], k0 * (1 + d), symmetry="full")
-            for n in fulls
-            for d in ds
-        }
-    )
-    storm = (
-        {}
-        if a.quick
-        else {
-            6.0: (list(REAL_STORM), ds),
-            20.0: (list(REAL_STORM_K20), REAL_STORM_K20_REALISATIONS),
-        }
-    )
-    for k, (ns, dk) in storm.items():
-        specs.update(
-            {(n, k, d): _spec(_storm_case(REAL_STORM[n]), k * (1 + d)) for n in ns for d in dk}
+    # (group, name, tag) -> (spec of d, size factor, candidate d, meshes wanted)
+    plan = {}
+    for n in names:
+        plan[("classes", n, k0)] = (lambda d, n=n: _spec(classes[n], k0 * (1 + d)), k0)
+    for n in controls:
+        plan[("controls", n, k0)] = (
+            lambda d, n=n: _spec(CONTROLS[n], k0 * (1 + d), failure="none"),
+            k0,
         )
+    for n in fulls:
+        plan[("full_models", n, "full")] = (
+            lambda d, n=n: _spec(classes[n], k0 * (1 + d), symmetry="full"),
+            k0,
+        )
+    storm_ks = {} if a.quick else {6.0: (REAL_STORM, CANDIDATE_DS), 20.0: (REAL_STORM_K20, None)}
+    for k, (ns, _) in storm_ks.items():
+        for n in ns:
+            plan[("real_storm", n, k)] = (
+                lambda d, n=n, k=k: _spec(_storm_case(REAL_STORM[n]), k * (1 + d)),
+                k,
+            )
+    chosen = {}
+    for key, (spec_of, _) in plan.items():
+        group, _, k = key
+        if group == "real_storm" and k == 20.0:  # 3-11 min a run: the three that were run
+            chosen[key] = distinct_meshes(spec_of, REAL_STORM_K20_CANDIDATES, n_meshes)
+        else:
+            chosen[key] = distinct_meshes(spec_of, CANDIDATE_DS, n_meshes)
+    specs = {(n, tag, d): plan[(g, n, tag)][0](d) for (g, n, tag), ds in chosen.items() for d in ds}
     with tip.Runs(1 if a.quick else a.workers) as runs:
         done = runs(specs)
     res = {
-        "realisations_d": list(ds),
-        "classes": {n: _row(done, n, k0, ds) for n in names},
-        "controls": {n: _row(done, n, k0, ds) for n in controls},
-        "full_models": {n: _row(done, n, "full", ds, size_factor=k0) for n in fulls},
-        "real_storm": {
-            f"{k:g}": {n: _row(done, n, k, dk) for n in ns} for k, (ns, dk) in storm.items()
-        },
+        "candidate_d": list(CANDIDATE_DS),
+        "classes": {},
+        "controls": {},
+        "full_models": {},
+        "real_storm": {f"{k:g}": {} for k in storm_ks},
     }
+    for (g, n, tag), ds in chosen.items():
+        row = _row(done, n, tag, ds, size_factor=plan[(g, n, tag)][1])
+        if g == "real_storm":
+            res[g][f"{tag:g}"][n] = row
+        else:
+            res[g][n] = row
     walls = [
         w
         for g in (res["classes"], res["controls"], res["full_models"])
@@ -303,7 +352,8 @@ def main(argv=None) -> dict:
             )
     report = (
         "# Mesh scatter: one stone on six meshes of it\n\n"
-        f"Size factors k (1 + d), d = {', '.join(f'{d:+.1%}' for d in ds)}; peaks in kN; "
+        f"Size factors k (1 + d), the first {n_meshes} of d = {_ds(CANDIDATE_DS)} that give "
+        f"different meshes (k = 20 real storm: of {_ds(REAL_STORM_K20_CANDIDATES)}); peaks in kN; "
         "std: sample standard deviation over the mean. `python validation/mesh_scatter/run.py`."
         "\n\n"
         + markdown_table(
