@@ -111,6 +111,7 @@ def real_storm(tmp: Path, fields: int) -> dict:
     fe = sc["stone_counts"]["fe"]
     return {
         "options": REAL_STORM,
+        "n_fields": fields,
         "wall_s": wall,
         "stone_counts": sc["stone_counts"],
         "surrogate": sc["surrogate"],
@@ -118,6 +119,7 @@ def real_storm(tmp: Path, fields: int) -> dict:
         "default_mesh_projection": {
             "fe_stones": fe,
             "fe_wall_s_per_stone_k20": float(np.mean(per_stone)) if per_stone else None,
+            "fe_runs_k20": len(per_stone),
             "fe_wall_s_per_stone_k20_source": "validation/mesh_scatter, this storm's stones "
             "at k = 20, one core each",
             "projected_hours_on_2_cores": fe * float(np.mean(per_stone)) / 2 / 3600
@@ -129,7 +131,7 @@ def real_storm(tmp: Path, fields: int) -> dict:
 
 def real_storm_checks(c: dict, check: Check) -> None:
     check(
-        "real storm at k = 6: 1000-field surrogate study from an empty cache",
+        f"real storm at k = 6: {c['n_fields']}-field surrogate study from an empty cache",
         c["wall_s"] <= 600,
         f"{c['wall_s']:.0f} s ({c['stone_counts']['fe']} FE stones)",
         "<= 600 s",
@@ -143,14 +145,26 @@ def real_storm_checks(c: dict, check: Check) -> None:
             ("peak", "rms_peak_error"),
             ("friction impulse", "rms_tangential_impulse_error"),
         ):
-            rms = h[key]
+            rms = h.get(key)
+            if rms is None:  # no held-out stone, or a surrogate without friction
+                continue
+            note = (
+                f" (one FE run's peak scatter over meshes: {floor:.1%})"
+                if what == "peak" and floor is not None
+                else ""
+            )
             check(
                 f"real storm at k = 6, held-out stones ({name}): RMS {what} error",
-                rms is not None and rms <= TOLERANCE,
-                f"{rms:.1%} over {h['held_out_stones']} stones"
-                + (f" (one FE run's scatter over meshes: {floor:.1%})" if floor else ""),
+                rms <= TOLERANCE,
+                f"{rms:.1%} over {h['held_out_stones']} stones{note}",
                 f"<= {TOLERANCE:.0%}",
-                reason="issue 19's target against FE stones of a seed the surrogate never saw",
+                reason="issue 19's target against FE stones of a seed the surrogate never saw"
+                + (
+                    "; held out by largest predicted peak, they are the stones the surrogate "
+                    "overestimates more often than not"
+                    if h.get("selection", "random") != "random"
+                    else ""
+                ),
             )
         if floor is not None:
             beyond = h["rms_peak_error_beyond_mesh_scatter"]
@@ -158,7 +172,8 @@ def real_storm_checks(c: dict, check: Check) -> None:
                 f"real storm at k = 6, held-out stones ({name}): RMS peak error beyond the FE's "
                 "own scatter over meshes",
                 beyond <= TOLERANCE,
-                f"{beyond:.1%} (held-out {h['rms_peak_error']:.1%}, FE scatter {floor:.1%})",
+                f"{beyond:.1%} (held-out {h['rms_peak_error']:.1%}, FE scatter {floor:.1%} "
+                f"from {h['fe_mesh_scatter_stones']} pairs)",
                 f"<= {TOLERANCE:.0%}",
                 reason="what the surrogate adds to the FE's own uncertainty: held out against "
                 "single FE runs, no surrogate can be closer than their scatter over meshes",
@@ -233,8 +248,9 @@ def _storm_report(c: dict | None) -> str:
     p = c["default_mesh_projection"]
     projected = (
         f"At the default k = 20 the same study would run its {p['fe_stones']} FE stones at "
-        f"{p['fe_wall_s_per_stone_k20']:.0f} s each ({p['fe_wall_s_per_stone_k20_source']}): "
-        f"about {p['projected_hours_on_2_cores']:.1f} h on 2 cores.\n"
+        f"{p['fe_wall_s_per_stone_k20']:.0f} s each, the mean of "
+        f"{p['fe_runs_k20']} runs of one of its stones ({p['fe_wall_s_per_stone_k20_source']}): "
+        f"about {p['projected_hours_on_2_cores']:.0f} h on 2 cores, if it needed as many.\n"
         if p["fe_wall_s_per_stone_k20"]
         else ""
     )
@@ -256,7 +272,8 @@ def _storm_report(c: dict | None) -> str:
             ],
             rows,
         )
-        + "\n"
+        + "\nHeld out by largest predicted peak, the stones are those the surrogate "
+        "overestimates more often than not: that selection is part of their error.\n"
     )
 
 
