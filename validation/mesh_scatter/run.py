@@ -134,20 +134,24 @@ def scatter(values) -> dict:
     }
 
 
+def _distinct_check(check: Check, name: str, row: dict) -> None:
+    check(
+        f"{name}: different meshes at k = {row['size_factor']:g}",
+        row["distinct_meshes"] >= MIN_MESHES,
+        f"{row['distinct_meshes']} (d = {_ds(row['realisations_d'])})",
+        f">= {MIN_MESHES}",
+        reason="a scatter over fewer meshes says nothing; each counts once (by its "
+        "fingerprint: sizes a few tenths of a percent apart can give the same mesh)",
+        kind="conservation",
+    )
+
+
 def evaluate(res: dict, check: Check, targets: bool = True) -> None:
     """The checks; ``targets=False`` (the quick form) keeps the conservation checks only."""
     for group, k_label in (("classes", "default"), ("controls", "control")):
         for name, row in res[group].items():
             k = row["size_factor"]
-            check(
-                f"{name}: different meshes at k = {k:g}",
-                row["distinct_meshes"] >= MIN_MESHES,
-                f"{row['distinct_meshes']} (d = {_ds(row['realisations_d'])})",
-                f">= {MIN_MESHES}",
-                reason="a scatter over fewer meshes says nothing; each counts once (by its "
-                "fingerprint: sizes a few tenths of a percent apart can give the same mesh)",
-                kind="conservation",
-            )
+            _distinct_check(check, name, row)
             for label, key in PEAKS.items():
                 s = row[key]
                 if k_label == "control":
@@ -180,16 +184,7 @@ def evaluate(res: dict, check: Check, targets: bool = True) -> None:
     extra = [(f"{n} (full model)", r) for n, r in res.get("full_models", {}).items()]
     extra += [(n, r) for g in res["real_storm"].values() for n, r in g.items()]
     for name, row in extra:
-        k = row["size_factor"]
-        check(
-            f"{name}: different meshes at k = {k:g}",
-            row["distinct_meshes"] >= MIN_MESHES,
-            f"{row['distinct_meshes']} (d = {_ds(row['realisations_d'])})",
-            f">= {MIN_MESHES}",
-            reason="a scatter over fewer meshes says nothing; each counts once (by its "
-            "fingerprint: sizes a few tenths of a percent apart can give the same mesh)",
-            kind="conservation",
-        )
+        _distinct_check(check, name, row)
     for name, full in res.get("full_models", {}).items():
         mirror = res["classes"][name]
         n = len(full["realisations_d"])
