@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hailfem.field.model import Field
-from hailfem.integrity import DamagedEntry, discard, load_npz
+from hailfem.integrity import DamagedEntry, arrays_digest, discard, load_npz
 from hailfem.run.field_run import run_stones
 from hailfem.run.specs import field_stone_specs
 from hailfem.run.store import ResultStore
@@ -43,8 +43,9 @@ __all__ = [
 ]
 
 # the second mesh of a stone: size factor k (1 + d) for the first d that gives gmsh another
-# mesh (a few tenths of a percent can give the very same one); 2 % changes the resolution by
-# less than any fracture scatter validation/mesh_scatter measured
+# mesh (a few tenths of a percent can give the very same one).  2 % of element size moves the
+# peak by about 0.5 % if it follows the default's slope on the Tippmann ball (k = 20 -> 30:
+# -11.7 %, validation/tippmann2013), against one run's 19 % scatter on the real storm at k = 6
 REMESH_DS = (0.02, -0.02, 0.04)
 
 
@@ -224,16 +225,16 @@ def check_surrogate(
 
 
 def mesh_fingerprint(mesh) -> str:
-    """sha256 (16 hex) of a :class:`hailfem.mesh.StoneMesh`'s connectivity and node count:
-    size factors a little apart can give gmsh the very same mesh (nodes equal to 1e-11,
-    which no rounding of the coordinates reliably merges), and this tells; two different
-    gmsh meshes never share their tets.  (Kept out of ``hailfem/mesh``, whose sources key the
-    result store: it changes no mesh and no result.)"""
-    import hashlib
+    """A digest (16 hex) of a :class:`hailfem.mesh.StoneMesh`'s connectivity and node count.
 
-    h = hashlib.sha256(str(len(mesh.points)).encode())
-    h.update(np.ascontiguousarray(mesh.tets, dtype=np.int64).tobytes())
-    return h.hexdigest()[:16]
+    Size factors a little apart can give gmsh the very same mesh, its nodes equal only to
+    1e-11, which no rounding of the coordinates reliably merges.  Two meshes that shared
+    their tets but not their nodes would count as one: the safe side for a scatter.  Kept
+    out of ``hailfem/mesh``, whose sources key the result store; it changes no mesh and no
+    result."""
+    return arrays_digest(
+        {"tets": mesh.tets.astype(np.int64), "n_nodes": np.array(len(mesh.points))}
+    )[:16]
 
 
 def remeshed(spec):
