@@ -86,3 +86,39 @@ def test_validate_command_lists_and_refuses(capsys):
     assert main(["validate", "list"]) == 0
     assert "tippmann2013" in capsys.readouterr().out
     assert main(["validate", "no-such-study"]) == 2
+
+
+def test_tippmann_peak_time_diagnosis():
+    """The T_p diagnosis of validation/tippmann2013: crests of a filtered force, and the
+    choice of one crest per speed that meets the trend, against brute force."""
+    import itertools
+
+    import numpy as np
+
+    from hailfem.validation import study_module
+
+    tip = study_module("tippmann2013")
+    dt = 1e-6
+    t = (np.arange(400) + 0.5) * dt
+    # a plateau of three crests (at 50, 150, 250 us; 0.95, 1, 0.6 of the peak) on a ramp
+    f = np.interp(
+        t, [0, 50e-6, 100e-6, 150e-6, 200e-6, 250e-6, 400e-6], [0, 95, 50, 100, 50, 60, 0]
+    )
+    c = tip.crests(f, dt)
+    assert [round(x[0], 4) for x in c] == [0.0505, 0.1495]  # the 0.6 crest is below the floor
+    assert c[1][1] == 1.0 and abs(c[0][1] - 0.95) < 0.02
+    # the argmax at 13 m/s is late, the one at 30 m/s early; a later crest at 30 m/s helps
+    assert tip.consistent_times([[0.07], [0.03, 0.085], [0.069]], 0.8) == [0.07, 0.085, 0.069]
+    assert tip.consistent_times([[0.07], [0.03, 0.085], [0.0655]], 0.8) is None
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        cands = [sorted(rng.uniform(0.02, 0.12, rng.integers(1, 4))) for _ in range(4)]
+        ok = [
+            ch
+            for ch in itertools.product(*cands)
+            if all(ch[j] >= 0.8 * ch[i] for i in range(4) for j in range(i + 1, 4))
+        ]
+        got = tip.consistent_times(cands, 0.8)
+        assert (got is None) == (not ok)
+        if got is not None:
+            assert all(got[j] >= 0.8 * got[i] for i in range(4) for j in range(i + 1, 4))

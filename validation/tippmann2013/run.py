@@ -35,7 +35,7 @@ import numpy as np
 
 from hailfem.data import load_json
 from hailfem.fem import SolverSettings
-from hailfem.fem.signals import window_mean
+from hailfem.fem.signals import apply_filter, window_mean
 from hailfem.validation import ISSUE8_EROSION, Check, finish, markdown_table, script_main
 
 HERE = Path(__file__).resolve().parent
@@ -74,6 +74,12 @@ BALL = "Tippmann ball 50.8 mm, 60.6 m/s"
 KS = (10, 20, 30, 40)
 DIAMETERS_MM = (31.8, 38.1, 44.5, 50.8)
 SPEEDS = (13.0, 30.0, 60.6, 105.0)
+# crests of the filtered force kept per run, down to this fraction of its peak (the T_p
+# candidates below use a band inside it)
+CREST_FLOOR = 0.7
+# what a force record of lower bandwidth would call the time of the peak (zero-phase, like
+# the default's butter4-50kHz)
+LOWER_BANDWIDTHS = ("butter4-25kHz", "butter4-15kHz", "butter4-10kHz")
 SENSITIVITY = {
     "tensile strength 0.7 MPa": {"tensile_strength": 0.7e6},
     "tensile strength 3.1 MPa": {"tensile_strength": 3.1e6},
@@ -144,7 +150,50 @@ def metrics(rec) -> dict:
         k = int(np.argmax(f))
         out[f"peak_mean{w}us_kN"] = float(f[k] * 1e-3)
         out[f"time_mean{w}us_ms"] = float(t[k] * 1e3)
+    out["crests"] = crests(rec.filtered, rec.interval)
+    out["time_to_peak_by_filter_ms"] = {
+        name: float((np.argmax(apply_filter(rec.force, rec.interval, name)) + 0.5) * rec.interval)
+        * 1e3
+        for name in LOWER_BANDWIDTHS
+    }
     return out
+
+
+def crests(filtered: np.ndarray, interval: float) -> list[list[float]]:
+    """The local maxima of a filtered force history (bin centres, ``interval`` s apart) at or
+    above :data:`CREST_FLOOR` of its peak: ``[[time ms, force over the peak], ...]``.  The
+    peak itself is one of them, so its time is the time of the peak."""
+    f = np.asarray(filtered, dtype=float)
+    peak = float(f.max(initial=0.0))
+    if f.size < 3 or peak <= 0.0:
+        return []
+    inner = np.nonzero((f[1:-1] >= f[:-2]) & (f[1:-1] > f[2:]))[0] + 1
+    idx = np.union1d(inner, [int(np.argmax(f))])
+    idx = idx[f[idx] >= CREST_FLOOR * peak]
+    return [[float((i + 0.5) * interval * 1e3), float(f[i] / peak)] for i in idx]
+
+
+def mesh_scatter_band() -> float:
+    """Two standard deviations of the Tippmann ball's filtered peak over six meshes of it at
+    k = 20 (validation/mesh_scatter/results.json), as a fraction of the peak."""
+    r = json.loads((HERE.parent / "mesh_scatter" / "results.json").read_text())
+    return 2.0 * float(r["classes"][BALL]["peak_filtered_kN"]["std_over_mean"])
+
+
+def consistent_times(candidates: list[list[float]], lowest_ratio: float) -> list[float] | None:
+    """One time per speed, from each speed's candidates (in order of speed), such that no
+    later time is below ``lowest_ratio`` of an earlier one; ``None`` if there is none.
+
+    Taking at every speed the earliest candidate that the times before it allow is optimal:
+    it keeps the largest earlier time, the only thing that constrains later speeds, least."""
+    chosen: list[float] = []
+    for times in candidates:
+        floor = lowest_ratio * max(chosen, default=0.0)
+        ok = [t for t in times if t >= floor]
+        if not ok:
+            return None
+        chosen.append(min(ok))
+    return chosen
 
 
 class Runs:
@@ -334,15 +383,26 @@ def _keyed(rows: dict) -> dict:
     return {float(k): v for k, v in rows.items()}
 
 
+# the T_p trend allows a fall of 20 % between any two speeds (TREND_REASONS)
+T_P_LOWEST_RATIO = 0.8
+
+
+def _steepest_fall(tp: list[float]) -> float:
+    """The smallest ratio of T_p at a higher speed of the sweep to T_p at a lower one."""
+    return min(tp[j] / tp[i] for i in range(len(tp)) for j in range(i + 1, len(tp)))
+
+
 def _slope(x, y) -> tuple[float, float]:
     """Exponent of y ~ x^n by least squares in log-log, and its standard error."""
     (n, _), cov = np.polyfit(np.log(x), np.log(y), 1, cov=True)
     return float(n), float(np.sqrt(cov[0, 0]))
 
 
-def trend_verdicts(sw: dict) -> dict:
+def trend_verdicts(sw: dict, scatter: float | None = None) -> dict:
     """The measured trends of SPEC section 6 on each treatment's sweep, over the whole
-    measured range (D 31.8-50.8 mm at 60.6 m/s, v 13-105 m/s at 50.8 mm)."""
+    measured range (D 31.8-50.8 mm at 60.6 m/s, v 13-105 m/s at 50.8 mm).  ``scatter``: the
+    fraction of the peak within which a crest could be the peak on another mesh (None: the
+    crest check is not made)."""
     verdicts = {}
     for t, s in sw.items():
         d, v = _keyed(s["D"]), _keyed(s["v"])
@@ -353,8 +413,7 @@ def trend_verdicts(sw: dict) -> dict:
         exp_d, se_d = _slope(DIAMETERS_MM, fd)
         exp_v, se_v = _slope(SPEEDS, fv)
         exp_td, se_td = _slope(DIAMETERS_MM, td)
-        # the steepest fall of T_p from any speed of the sweep to any higher one
-        falls = [tv[j] / tv[i] for i in range(len(SPEEDS)) for j in range(i + 1, len(SPEEDS))]
+        fall = _steepest_fall(tv)
         io = [m["impulse_over_momentum"] for m in [*d.values(), *v.values()]]
         out = {
             "F_p_exponent_in_D": exp_d,
@@ -362,7 +421,7 @@ def trend_verdicts(sw: dict) -> dict:
             "F_p_exponent_in_v_13_105": exp_v,
             "F_p_exponent_in_v_13_105_se": se_v,
             "T_p_ms_over_v": dict(zip(SPEEDS, tv, strict=True)),
-            "T_p_smallest_ratio_higher_over_lower_speed": min(falls),
+            "T_p_smallest_ratio_higher_over_lower_speed": fall,
             "T_p_50.8_over_31.8": td[-1] / td[0],
             "T_p_exponent_in_D": exp_td,
             "T_p_exponent_in_D_se": se_td,
@@ -373,10 +432,22 @@ def trend_verdicts(sw: dict) -> dict:
         out["meets"] = {
             "F rises with D faster than D^2 (31.8-50.8 mm)": out["monotone_F_in_D"] and exp_d > 2.0,
             "F rises with v (13-105 m/s)": out["monotone_F_in_v"] and exp_v > 0.5,
-            "T_p does not fall steeply with v (13-105 m/s)": min(falls) >= 0.8,
+            "T_p does not fall steeply with v (13-105 m/s)": fall >= T_P_LOWEST_RATIO,
             "T_p rises at most slightly with D": 0.9 <= td[-1] / td[0] <= 2.0,
             "I/mv in the measured band": BAND["low"] <= min(io) and max(io) <= BAND["high"],
         }
+        # the diagnosis of the T_p trend (not a check): which crest, which bandwidth
+        if all("time_to_peak_by_filter_ms" in v[x] for x in SPEEDS):
+            by_f = {
+                n: [v[x]["time_to_peak_by_filter_ms"][n] for x in SPEEDS] for n in LOWER_BANDWIDTHS
+            }
+            out["T_p_by_filter_ms_over_v"] = by_f
+            out["T_p_smallest_ratio_by_filter"] = {n: _steepest_fall(tp) for n, tp in by_f.items()}
+        if scatter is not None and all("crests" in v[x] for x in SPEEDS):
+            cands = [[c[0] for c in v[x]["crests"] if c[1] >= 1.0 - scatter] for x in SPEEDS]
+            out["T_p_crest_band"] = scatter
+            out["T_p_crest_candidates_ms_over_v"] = dict(zip(SPEEDS, cands, strict=True))
+            out["T_p_consistent_crests_ms"] = consistent_times(cands, T_P_LOWEST_RATIO)
         verdicts[t] = out
     return verdicts
 
@@ -492,7 +563,11 @@ def plots(conv, c2c, sw, sens) -> None:
         axes[1, 0].plot(
             DIAMETERS_MM, [d[x]["time_to_peak_ms"] for x in DIAMETERS_MM], "o-", label=t
         )
-        axes[1, 1].plot(SPEEDS, [v[x]["time_to_peak_ms"] for x in SPEEDS], "o-", label=t)
+        line = axes[1, 1].plot(SPEEDS, [v[x]["time_to_peak_ms"] for x in SPEEDS], "o-", label=t)
+        scatter = mesh_scatter_band()
+        for x in SPEEDS:
+            near = [c[0] for c in v[x]["crests"] if c[1] >= 1.0 - scatter]
+            axes[1, 1].plot([x] * len(near), near, "_", ms=12, color=line[0].get_color())
     axes[0, 0].set(
         xlabel="diameter (mm), 60.6 m/s", ylabel="50 us-mean peak (kN)", xscale="log", yscale="log"
     )
@@ -500,7 +575,11 @@ def plots(conv, c2c, sw, sens) -> None:
         xlabel="speed (m/s), 50.8 mm", ylabel="50 us-mean peak (kN)", xscale="log", yscale="log"
     )
     axes[1, 0].set(xlabel="diameter (mm)", ylabel="time of peak (ms)", yscale="log")
-    axes[1, 1].set(xlabel="speed (m/s)", ylabel="time of peak (ms)", yscale="log")
+    axes[1, 1].set(
+        xlabel="speed (m/s)",
+        ylabel="time of peak (ms); dashes: crests within the peak's mesh scatter",
+        yscale="log",
+    )
     axes[0, 0].legend(fontsize=7)
     fig.suptitle("Trends against SPEC section 6: F_p rises strongly, T_p short and rising slightly")
     save_figure(fig, HERE / "trends.png")
@@ -700,7 +779,8 @@ def evaluate(res: dict, check: Check) -> dict:
     }
     c2c, full = res["code_to_code"], res["full_model_k20"]
     evaluate_code_to_code(c2c, check)
-    verdicts = trend_verdicts(res["sweeps"])
+    scatter = mesh_scatter_band()
+    verdicts = trend_verdicts(res["sweeps"], scatter)
     trend_checks(verdicts, check)
     d = conv[BALL][DEFAULT]
     for q in ("peak_filtered_kN", "peak_mean50us_kN"):
@@ -771,6 +851,65 @@ def evaluate(res: dict, check: Check) -> dict:
     res["trends"] = verdicts
     res["stopped_runs"] = stopped
     return res
+
+
+def tp_diagnosis(trends: dict) -> str:
+    """Why the T_p trend is missed, from the stored sweeps: which crest the argmax picks,
+    and what a force record of lower bandwidth would report (a diagnosis, not a check)."""
+    if not all("T_p_crest_candidates_ms_over_v" in v for v in trends.values()):
+        return ""
+    band = next(iter(trends.values()))["T_p_crest_band"]
+    speeds = " / ".join(f"{x:g}" for x in SPEEDS)
+
+    def times(ts) -> str:
+        return " / ".join(f"{x:.4f}" for x in ts)
+
+    lines = []
+    for t, v in trends.items():
+        chosen = v["T_p_consistent_crests_ms"]
+        ratios = ", ".join(
+            f"{n.split('-')[1]} {r:.2f}" for n, r in v["T_p_smallest_ratio_by_filter"].items()
+        )
+        lines.append(
+            f"- **{t}**: T_p {times(v['T_p_ms_over_v'].values())} ms at {speeds} m/s, steepest "
+            f"fall {v['T_p_smallest_ratio_higher_over_lower_speed']:.2f}. One crest per speed "
+            f"within {band:.1%} of its peak that meets the trend: "
+            + (f"{times(chosen)} ms." if chosen else "none.")
+            + f" Steepest fall through a record of lower bandwidth: {ratios}"
+            f" (the trend asks >= {T_P_LOWEST_RATIO})."
+        )
+    rows = [
+        [
+            t,
+            x,
+            v["T_p_ms_over_v"][x],
+            ", ".join(f"{c:.4f}" for c in v["T_p_crest_candidates_ms_over_v"][x]),
+            *(f"{v['T_p_by_filter_ms_over_v'][n][i]:.4f}" for n in LOWER_BANDWIDTHS),
+        ]
+        for t, v in trends.items()
+        for i, x in enumerate(SPEEDS)
+    ]
+    return (
+        "\n## The time of the peak, diagnosed (v sweep, k = 20, quarter)\n\n"
+        "A crest is a local maximum of the filtered force (butter4-50kHz). Those within "
+        f"{band:.1%} of the peak (two standard deviations of the ball's filtered peak over six "
+        "meshes, validation/mesh_scatter) could be the peak on another mesh of the same ball. "
+        "The lower bandwidths are the same zero-phase Butterworth at a lower cut-off: what a "
+        "force record that resolves less would call T_p. The bandwidth of the 149 tests' record "
+        "is not known here (SPEC section 6 has their abstract only).\n\n"
+        + "\n".join(lines)
+        + "\n\n"
+        + markdown_table(
+            [
+                "treatment",
+                "v m/s",
+                "T_p ms (argmax)",
+                f"crests within {band:.1%} of the peak, ms",
+                *(f"T_p ms, {n}" for n in LOWER_BANDWIDTHS),
+            ],
+            rows,
+        )
+    )
 
 
 def report(res: dict, check: Check) -> str:
@@ -846,6 +985,7 @@ def report(res: dict, check: Check) -> str:
             ],
         )
     )
+    out.append(tp_diagnosis(res["trends"]))
     out.append("\n## Sensitivity of the default (ball, k = 20, quarter)\n\n")
     out.append(
         markdown_table(
