@@ -13,11 +13,7 @@ FASTMATH = {"nsz", "arcp", "contract", "afn"}
 # Options of the compiled time loop and element pass.  They allocate nothing, so numba's
 # reference counting (NRT) is off: with it, every record a stage reads inside the element
 # loop costs an atomic incref/decref pair per element (measured: 10 % of the loop).
-# IEEE division (error_model "numpy"): numba's default tests every divisor for zero to raise
-# ZeroDivisionError, a branch per division in the element pass (measured: 3 % of the erosion
-# loop).  The kernels guard their divisors, so no result changes; a zero that slipped through
-# gives inf or NaN, which the loop's finiteness check stops on, naming the node.
-KERNEL = {"fastmath": FASTMATH, "cache": True, "nogil": True, "_nrt": False, "error_model": "numpy"}
+KERNEL = {"fastmath": FASTMATH, "cache": True, "nogil": True, "_nrt": False}
 
 
 @njit(inline="always", fastmath=FASTMATH)
