@@ -40,6 +40,23 @@ TREATMENTS = {
     "element pressure": {"volumetric": "element", "failure_delay": 0.0},
 }
 
+
+def issue8_physics(kw: dict) -> dict:
+    """This code's options for what ``kw`` meant in adc9e0f.
+
+    adc9e0f's defaults were issue 8's (erosion after 3 us of tension on the nodal-averaged
+    pressure, distortion erosion at 0.2); this code's differ (crushed ice; the element's own
+    pressure), so the same keywords alone would run other physics here."""
+    from hailfem.validation import ISSUE8_EROSION
+
+    failure = kw.get("failure", ISSUE8_EROSION["failure"])
+    out = {"failure": failure, "distortion_erosion": ISSUE8_EROSION["distortion_erosion"]}
+    if failure in ("erode", "fail"):
+        out["failure_delay"] = ISSUE8_EROSION["failure_delay"]
+        out["tension_measure"] = ISSUE8_EROSION["tension_measure"]
+    return {**out, **kw}
+
+
 # runs in a fresh process; works with both APIs (before and after the refactor)
 _RUNNER = r"""
 import json, sys, tempfile
@@ -151,6 +168,9 @@ def main(argv=None) -> dict:
         }
     from hailfem.validation import Check, finish, markdown_table, restamp
 
+    # against adc9e0f the options are its physics, spelled out for this code
+    new_options = issue8_physics if a.baseline == BASELINE else dict
+
     check = Check(
         where_to.name,
         scope="solver",
@@ -186,7 +206,7 @@ def main(argv=None) -> dict:
                     "as built": (new_tree, base),
                     "no FMA contraction": (exact_new, exact_base),
                 }.items():
-                    ra = _run(new, what, kw, k, tmp / f"{what}-new.npz")
+                    ra = _run(new, what, new_options(kw), k, tmp / f"{what}-new.npz")
                     rb = _run(old, what, kw, k, tmp / f"{what}-old.npz")
                     row[mode] = _compare(ra, rb)
                 results[f"{what}: {name}"] = row
