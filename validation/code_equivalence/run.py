@@ -57,6 +57,13 @@ def issue8_physics(kw: dict) -> dict:
     return {**out, **kw}
 
 
+NOT_LIKE_FOR_LIKE = (
+    "The penalty contact was reformulated after adc9e0f (79648dd, issue 9: stiffness from the "
+    "current step, kappa 0.05 -> 0.5, the damper only while a node approaches, debris landing "
+    "plastically), so no options of this code give adc9e0f's; it is compared against c737f9e "
+    "in validation/paper_scene_equivalence"
+)
+
 # runs in a fresh process; works with both APIs (before and after the refactor)
 _RUNNER = r"""
 import json, sys, tempfile
@@ -170,6 +177,10 @@ def main(argv=None) -> dict:
 
     # against adc9e0f the options are its physics, spelled out for this code
     new_options = issue8_physics if a.baseline == BASELINE else dict
+    not_compared = {}
+    if a.baseline == BASELINE:
+        not_compared["penalty contact"] = NOT_LIKE_FOR_LIKE
+        treatments.pop("penalty contact")
 
     check = Check(
         where_to.name,
@@ -231,6 +242,7 @@ def main(argv=None) -> dict:
         "new_commit": new_commit,
         "k": k,
         "cases": results,
+        "not_compared": not_compared,
     }
     if not a.quick:
         rows = []
@@ -260,6 +272,7 @@ def main(argv=None) -> dict:
                 ],
                 rows,
             )
+            + "".join(f"\n\nNot compared: {n}. {why}" for n, why in not_compared.items())
         )
         return finish(where_to, out, report, check)
     check.assert_all()
