@@ -23,6 +23,7 @@ import warnings
 from collections.abc import Iterator, Sequence
 
 from hailfem import __version__
+from hailfem.cli import compile as compile_cmd
 from hailfem.cli import field as field_cmd
 from hailfem.cli import fragility as fragility_cmd
 from hailfem.cli import plate as plate_cmd
@@ -46,6 +47,7 @@ COMMANDS = [
     plate_cmd,
     fragility_cmd,
     standard_cmd,
+    compile_cmd,
 ]
 
 

@@ -10,6 +10,10 @@ issue 17's target (at most 0.75 x its time) is a ratio measured in the same run.
 compile cache is warmed first by one run of each (reported, not compared).  Design target:
 under 30 s cold on 2 cores.
 
+A newcomer's first S0 (issue 17 item 6): a copy of this checkout without any compiled kernel,
+``hailfem compile`` (the step setup runs), then ``field run`` from empty caches; and the same
+first run without that step, compilation included.
+
     python validation/field_S0_speed/run.py [--repeats 2] [--baseline COMMIT]
 """
 
@@ -18,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -50,6 +55,38 @@ BASELINE_TARGET = 0.75  # issue 17: S0 end to end at most 0.75 x the baseline's,
 # issue 8: "the default S0 main job from an empty cache no slower than today (11-15 s on 2
 # cores)"; issue 5: under 30 s
 ISSUE8_BOUND_S = 15.0
+NEWCOMER_TARGET_S = 25.0  # issue 17 item 6: a newcomer's first S0 after setup
+ROOT = HERE.parents[1]
+
+
+def newcomer(tmp: Path, compile_first: bool) -> dict:
+    """A newcomer's first S0: this checkout copied without numba's kernel cache (it lives in
+    ``__pycache__`` beside the sources), optionally setup's ``hailfem compile``, then ``field
+    run`` from empty mesh and stone caches; wall times (s)."""
+    tag = "after-setup" if compile_first else "no-compile-step"
+    copy = tmp / f"newcomer-{tag}"
+    shutil.copytree(
+        ROOT / "hailfem", copy / "hailfem", ignore=shutil.ignore_patterns("__pycache__")
+    )
+    (copy / "meshes").symlink_to(ROOT / "meshes")
+    env = {**os.environ, "PYTHONPATH": str(copy), "HAILFEM_CACHE": str(tmp / f"cache-{tag}")}
+    out = {}
+    if compile_first:
+        out["compile_step_s"] = timed([sys.executable, "-m", "hailfem", "compile"], env)
+    out["first_S0_s"] = timed(
+        [
+            sys.executable,
+            "-m",
+            "hailfem",
+            "field",
+            "run",
+            "--no-progress",
+            "--out",
+            str(copy / "S0"),
+        ],
+        env,
+    )
+    return out
 
 
 def evaluate(res: dict, check: Check) -> None:
@@ -83,6 +120,18 @@ def evaluate(res: dict, check: Check) -> None:
             f"<= {ISSUE8_BOUND_S:g} s",
             reason="issue 8: no slower than the 11-15 s the main job took before the refactor, "
             "on 2 cores",
+        )
+    first = res.get("newcomer")
+    if first:
+        after, none = first["after_setup"], first["without_the_compile_step"]
+        check(
+            "a newcomer's first S0 after setup, from empty caches",
+            after["first_S0_s"] <= NEWCOMER_TARGET_S,
+            f"{after['first_S0_s']:.1f} s (setup's compile step {after['compile_step_s']:.1f} s; "
+            f"the first S0 without that step, compiling: {none['first_S0_s']:.1f} s)",
+            f"<= {NEWCOMER_TARGET_S:g} s",
+            reason="issue 17 item 6: setup compiles the default's kernels (hailfem compile) so "
+            "that the first run loads them; its own time is reported beside",
         )
 
 
@@ -134,6 +183,10 @@ def main(argv=None) -> dict:
         meshes = timed(base + ["--out", str(tmp / "b"), "--store", str(tmp / "other")], env)
         cached = timed(base + ["--out", str(tmp / "c")], env)
         summary = json.loads((tmp / "d0" / "summary.json").read_text())
+        first = {
+            "after_setup": newcomer(tmp, True),
+            "without_the_compile_step": newcomer(tmp, False),
+        }
     res = {
         "cold_s": min(default_cold),
         "cold_runs_s": default_cold,
@@ -152,6 +205,7 @@ def main(argv=None) -> dict:
         "peak_force_kN": summary["peak_force_kN"][summary["filter"]],
         "filter": summary["filter"],
         "target_s": 30.0,
+        "newcomer": first,
     }
     evaluate(res, check)
     print(
