@@ -44,9 +44,12 @@ ISSUE8_DEFAULT = [  # the same options as command-line flags (the delay in us)
 ]
 
 
-def timed(cmd, env) -> float:
+def timed(cmd, env, cwd: Path | None = None) -> float:
+    """Wall time of ``cmd``.  A copy of the code runs with ``cwd`` inside it: ``python -m``
+    puts the working directory first on the path, so from this checkout's root it would
+    import this checkout's hailfem whatever PYTHONPATH says."""
     t = time.perf_counter()
-    subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL)
+    subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL, cwd=cwd)
     return time.perf_counter() - t
 
 
@@ -72,7 +75,7 @@ def newcomer(tmp: Path, compile_first: bool) -> dict:
     env = {**os.environ, "PYTHONPATH": str(copy), "HAILFEM_CACHE": str(tmp / f"cache-{tag}")}
     out = {}
     if compile_first:
-        out["compile_step_s"] = timed([sys.executable, "-m", "hailfem", "compile"], env)
+        out["compile_step_s"] = timed([sys.executable, "-m", "hailfem", "compile"], env, copy)
     out["first_S0_s"] = timed(
         [
             sys.executable,
@@ -85,6 +88,7 @@ def newcomer(tmp: Path, compile_first: bool) -> dict:
             str(copy / "S0"),
         ],
         env,
+        copy,
     )
     return out
 
@@ -167,7 +171,7 @@ def main(argv=None) -> dict:
                 "HAILFEM_CACHE": str(tmp / f"cache-{tag}"),
                 "PYTHONPATH": str(base_dir),
             }
-            return timed(base + ["--out", str(tmp / tag)], env)
+            return timed(base + ["--out", str(tmp / tag)], env, base_dir)
 
         warm_up = {
             "default": cold("warm-default", []),
