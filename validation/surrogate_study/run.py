@@ -2,9 +2,12 @@
 
 A: the default 1000-field study with --surrogate from an empty cache, training included
 (target: <= 10 min on the 2-core machine).  B: fields 0-99 of the same seed, every stone
-by FE.  A's exceedance P(F > 1, 2, 3 kN) must lie in B's 95 % CI and its lognormal
-parameters in B's CIs.  Then the interpolants compared on A's training table: scipy's
-thin-plate RBF against scikit-learn's Gaussian process (held-out error, fit time).
+by FE.  A's exceedance P(F > 1, 2, 3, 4 kN) must lie in B's 95 % CI, its lognormal
+parameters in B's CIs and its 1-in-1000 impact load (its design model) in B's CI for the
+same model (issue 19); A's five largest peaks must come from FE, and A's surrogate is held
+out on fields of seed 7 as C's is below.  Then the interpolants compared on A's training
+table: scipy's thin-plate RBF against scikit-learn's Gaussian process (held-out error, fit
+time).
 
 C (issue 19): a real storm (Heymsfield 2020 fall speeds, 15 m/s wind, a panel tilted
 30 deg: oblique stones sliding with friction), 1000 fields with --surrogate from an empty
@@ -139,7 +142,12 @@ def real_storm_checks(c: dict, check: Check) -> None:
         reason="issue 19's time target on the 2-core machine; at k = 6 (the default k = 20 is "
         "projected beside it)",
     )
-    for name, h in c["held_out"].items():
+    held_out_checks("real storm at k = 6", c["held_out"], check)
+
+
+def held_out_checks(label: str, held: dict, check: Check) -> None:
+    """Issue 19's held-out targets for one storm's ``surrogate check`` runs ``held``."""
+    for name, h in held.items():
         floor = h.get("fe_mesh_scatter")
         for what, key in (
             ("peak", "rms_peak_error"),
@@ -154,7 +162,7 @@ def real_storm_checks(c: dict, check: Check) -> None:
                 else ""
             )
             check(
-                f"real storm at k = 6, held-out stones ({name}): RMS {what} error",
+                f"{label}, held-out stones ({name}): RMS {what} error",
                 rms <= TOLERANCE,
                 f"{rms:.1%} over {h['held_out_stones']} stones{note}",
                 f"<= {TOLERANCE:.0%}",
@@ -169,8 +177,8 @@ def real_storm_checks(c: dict, check: Check) -> None:
         if floor is not None:
             beyond = h["rms_peak_error_beyond_mesh_scatter"]
             check(
-                f"real storm at k = 6, held-out stones ({name}): RMS peak error beyond the FE's "
-                "own scatter over meshes",
+                f"{label}, held-out stones ({name}): RMS peak error beyond the FE's own scatter "
+                "over meshes",
                 beyond <= TOLERANCE,
                 f"{beyond:.1%} (held-out {h['rms_peak_error']:.1%}, FE scatter {floor:.1%} "
                 f"from {h['fe_mesh_scatter_stones']} pairs)",
@@ -178,6 +186,57 @@ def real_storm_checks(c: dict, check: Check) -> None:
                 reason="what the surrogate adds to the FE's own uncertainty: held out against "
                 "single FE runs, no surrogate can be closer than their scatter over meshes",
             )
+
+
+def largest_stones(table: Path, signal: str, n: int) -> list[dict]:
+    """The ``n`` stones of a study's ``stones.csv`` with the largest peaks of ``signal``."""
+    import csv
+
+    with open(table, newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    col = f"peak_force_{signal}_kN"
+    rows.sort(key=lambda r: float(r[col]), reverse=True)
+    return [
+        {
+            "peak_kN": float(r[col]),
+            "source": r["source"],
+            "field_index": int(r["field_index"]),
+            "stone_index": int(r["stone_index"]),
+            "cache_key": r["cache_key"],
+        }
+        for r in rows[:n]
+    ]
+
+
+def design_load_check(sa: dict, sb: dict, p: float, check: Check) -> dict:
+    """The surrogate study's design load at per-impact probability ``p`` (its chosen model)
+    against the full-FE study's interval for the same model."""
+    row_a = next(r for r in sa["design_values"]["per_impact"] if r["p"] == p)
+    row_b = next(r for r in sb["design_values"]["per_impact"] if r["p"] == p)
+    model = sa["design_values"]["model"]
+    load = row_a["models"][model]["load_kN"]
+    fe = row_b["models"][model]
+    lo, hi = fe["ci_kN"]
+    ok = None not in (load, lo, hi) and lo <= load <= hi
+    check(
+        f"the 1-in-{1 / p:.0f} impact load ({model}): surrogate study within the FE study's "
+        "95 % CI",
+        ok,
+        f"{load} vs FE {fe['load_kN']} [{lo}, {hi}] kN"
+        if None in (load, lo, hi)
+        else f"{load:.3f} vs FE {fe['load_kN']:.3f} [{lo:.3f}, {hi:.3f}] kN",
+        "inside the CI",
+        reason="issue 19's must-show: the design load with a stated exceedance probability per "
+        "impact, from the model the surrogate study chose, against the full-FE computation of "
+        "the same fields with the same model",
+    )
+    return {
+        "p": p,
+        "model": model,
+        "surrogate_kN": load,
+        "fe": fe,
+        "fe_model": sb["design_values"]["model"],
+    }
 
 
 def compare_methods(cache: Path) -> list[list]:
@@ -229,22 +288,61 @@ def _method_verdict(methods: list[list]) -> str:
     )
 
 
+def _held_out_table(held: dict) -> str:
+    rows = [
+        [
+            name,
+            h["held_out_stones"],
+            h["rms_peak_error"],
+            h["max_peak_error"],
+            h.get("rms_tangential_impulse_error"),
+            h.get("fe_mesh_scatter"),
+            h.get("rms_peak_error_beyond_mesh_scatter"),
+        ]
+        for name, h in held.items()
+    ]
+    return markdown_table(
+        [
+            "held-out stones (seed 7)",
+            "n",
+            "RMS peak error",
+            "max",
+            "RMS friction impulse error",
+            "one FE run's scatter over meshes",
+            "peak error beyond it",
+        ],
+        rows,
+    )
+
+
+def _kn(x) -> str:
+    return "none" if x is None else f"{x:.3f}"
+
+
+def _default_storm_report(d: dict) -> str:
+    """Study A's tail: its largest stones, held out on seed 7, the 1-in-1000 load."""
+    dl = d["design_load"]
+    return (
+        "\n## A: the default storm's tail\n\n"
+        + markdown_table(
+            ["largest peaks of A", "peak kN", "source", "field", "stone"],
+            [
+                [i + 1, r["peak_kN"], r["source"], r["field_index"], r["stone_index"]]
+                for i, r in enumerate(d["largest_stones"])
+            ],
+        )
+        + "\n\n"
+        + _held_out_table(d["held_out"])
+        + f"\n\nThe 1-in-{1 / dl['p']:.0f} impact load from A's design model ({dl['model']}): "
+        f"{_kn(dl['surrogate_kN'])} kN; B (full FE, 100 fields) with the same model: "
+        f"{_kn(dl['fe']['load_kN'])} kN, 95 % CI {_kn(dl['fe']['ci_kN'][0])}-"
+        f"{_kn(dl['fe']['ci_kN'][1])} kN; B's own design model: {dl['fe_model']}.\n"
+    )
+
+
 def _storm_report(c: dict | None) -> str:
     if c is None:
         return ""
-    rows = []
-    for name, h in c["held_out"].items():
-        rows.append(
-            [
-                name,
-                h["held_out_stones"],
-                h["rms_peak_error"],
-                h["max_peak_error"],
-                h.get("rms_tangential_impulse_error"),
-                h.get("fe_mesh_scatter"),
-                h.get("rms_peak_error_beyond_mesh_scatter"),
-            ]
-        )
     p = c["default_mesh_projection"]
     projected = (
         f"At the default k = 20 the same study would run its {p['fe_stones']} FE stones at "
@@ -260,18 +358,7 @@ def _storm_report(c: dict | None) -> str:
         f"{c['wall_s']:.0f} s, {c['stone_counts']['fe']} FE stones, "
         f"{c['stone_counts']['predicted']} predicted; leave-one-out RMS peak error "
         f"{c['surrogate']['held_out_rms_peak_error']:.1%}.  {projected}\n"
-        + markdown_table(
-            [
-                "held-out stones (seed 7)",
-                "n",
-                "RMS peak error",
-                "max",
-                "RMS friction impulse error",
-                "one FE run's scatter over meshes",
-                "peak error beyond it",
-            ],
-            rows,
-        )
+        + _held_out_table(c["held_out"])
         + "\nHeld out by largest predicted peak, the stones are those the surrogate "
         "overestimates more often than not: that selection is part of their error.\n"
     )
@@ -307,6 +394,15 @@ def main(argv=None) -> dict:
         tmp = Path(tmp)
         cache = tmp / "cache"
         sa, wall_a = study(tmp / "A", cache, n_sur, ["--surrogate", *extra])
+        largest = largest_stones(tmp / "A" / "stones.csv", sa["signal"], 5)
+        held = (
+            {}
+            if a.quick
+            else {
+                name: surrogate_check(tmp / f"A-{i}", cache, opts)
+                for i, (name, opts) in enumerate(HELD_OUT.items())
+            }
+        )
         sb, wall_b = study(tmp / "B", cache, n_fe, extra)
         methods = compare_methods(cache)
         storm = None if a.quick else real_storm(tmp, n_sur)
@@ -316,7 +412,8 @@ def main(argv=None) -> dict:
         f0 = ea["F0_kN"]
         lo, hi = eb["lognormal_mle_ci"]
         ok = lo <= ea["lognormal_mle"] <= hi
-        if f0 <= 3:
+        # the quick form's 12 FE fields hold too few stones above 3 kN for a CI that means much
+        if f0 <= (3 if a.quick else 4):
             check(
                 f"P(F > {f0:g} kN): surrogate study within the FE study's 95 % CI",
                 ok,
@@ -343,6 +440,20 @@ def main(argv=None) -> dict:
             f"{ma[q]:.4g} vs FE {mb[q]:.4g} [{lo:.4g}, {hi:.4g}]",
             "inside the CI",
         )
+    design = None
+    if not a.quick:  # the quick form's 40 fields have no tail worth the name
+        design = design_load_check(sa, sb, 1e-3, check)
+        check(
+            f"default storm: the {len(largest)} largest peaks of the {sa['n_fields']}-field "
+            "study come from FE",
+            all(r["source"] == "fe" for r in largest),
+            ", ".join(f"{r['peak_kN']:.3f} kN ({r['source']})" for r in largest),
+            "all fe",
+            reason="issue 19 item 2: the stones that could carry the design load run by FE (the "
+            "surrogate's largest held-out error added to every predicted peak); the largest "
+            "peaks are the design load's",
+        )
+    held_out_checks("default storm", held, check)
     if storm is not None:
         real_storm_checks(storm, check)
     if not a.quick:
@@ -381,6 +492,7 @@ def main(argv=None) -> dict:
             },
         },
         "methods": methods,
+        "default_storm": {"largest_stones": largest, "held_out": held, "design_load": design},
         "real_storm": storm,
     }
     if not a.quick:
@@ -411,6 +523,7 @@ def main(argv=None) -> dict:
             )
             + "\n\n"
             + _method_verdict(methods)
+            + _default_storm_report(results["default_storm"])
             + _storm_report(storm)
         )
         return finish(HERE, results, report, check)
