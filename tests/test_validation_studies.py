@@ -102,14 +102,22 @@ def test_tippmann_peak_time_diagnosis():
     t = (np.arange(400) + 0.5) * dt
     # a plateau of three crests (at 50, 150, 250 us; 0.95, 1, 0.6 of the peak) on a ramp
     f = np.interp(
-        t, [0, 50e-6, 100e-6, 150e-6, 200e-6, 250e-6, 400e-6], [0, 95, 50, 100, 50, 60, 0]
+        t, [0, 50.2e-6, 100e-6, 150.3e-6, 200e-6, 250e-6, 400e-6], [0, 95, 50, 100, 50, 60, 0]
     )
     c = tip.crests(f, dt)
-    assert [round(x[0], 4) for x in c] == [0.0505, 0.1495]  # the 0.6 crest is below the floor
+    assert [round(x[0], 4) for x in c] == [0.0505, 0.1505]  # the 0.6 crest is below the floor
     assert c[1][1] == 1.0 and abs(c[0][1] - 0.95) < 0.02
+    # a flat top is one crest, at its first sample (as argmax takes it)
+    flat = np.array([0.0, 1.0, 2.0, 2.0, 2.0, 1.0, 0.0])
+    assert tip.crests(flat, dt) == [[(2 + 0.5) * dt * 1e3, 1.0]]
     # the argmax at 13 m/s is late, the one at 30 m/s early; a later crest at 30 m/s helps
     assert tip.consistent_times([[0.07], [0.03, 0.085], [0.069]], 0.8) == [0.07, 0.085, 0.069]
     assert tip.consistent_times([[0.07], [0.03, 0.085], [0.0655]], 0.8) is None
+    # the band at which a choice first exists: the 0.9 crest at 0.085 ms makes it
+    assert (
+        abs(tip.smallest_consistent_band([[[0.07, 1.0]], [[0.03, 1.0], [0.085, 0.9]]]) - 0.1)
+        < 1e-12
+    )
     rng = np.random.default_rng(3)
     for _ in range(300):
         cands = [sorted(rng.uniform(0.02, 0.12, rng.integers(1, 4))) for _ in range(4)]

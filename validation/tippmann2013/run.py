@@ -167,17 +167,32 @@ def crests(filtered: np.ndarray, interval: float) -> list[list[float]]:
     peak = float(f.max(initial=0.0))
     if f.size < 3 or peak <= 0.0:
         return []
-    inner = np.nonzero((f[1:-1] >= f[:-2]) & (f[1:-1] > f[2:]))[0] + 1
+    # the first sample of a flat top, as argmax takes it: a crest is never counted twice
+    inner = np.nonzero((f[1:-1] > f[:-2]) & (f[1:-1] >= f[2:]))[0] + 1
     idx = np.union1d(inner, [int(np.argmax(f))])
     idx = idx[f[idx] >= CREST_FLOOR * peak]
     return [[float((i + 0.5) * interval * 1e3), float(f[i] / peak)] for i in idx]
 
 
+def _mesh_scatter() -> dict:
+    return json.loads((HERE.parent / "mesh_scatter" / "results.json").read_text())["classes"][BALL]
+
+
 def mesh_scatter_band() -> float:
-    """Two standard deviations of the Tippmann ball's filtered peak over six meshes of it at
-    k = 20 (validation/mesh_scatter/results.json), as a fraction of the peak."""
-    r = json.loads((HERE.parent / "mesh_scatter" / "results.json").read_text())
-    return 2.0 * float(r["classes"][BALL]["peak_filtered_kN"]["std_over_mean"])
+    """Two standard deviations of the Tippmann ball's filtered peak over its meshes at k = 20
+    (validation/mesh_scatter/results.json), as a fraction of the peak."""
+    return 2.0 * float(_mesh_scatter()["peak_filtered_kN"]["std_over_mean"])
+
+
+def smallest_consistent_band(crests_by_speed: list[list[list[float]]]) -> float | None:
+    """The smallest band below the peak (a fraction of it) within which one crest per speed
+    meets the T_p trend (:func:`consistent_times`); None if none does down to CREST_FLOOR."""
+    bands = sorted({1.0 - c[1] for cs in crests_by_speed for c in cs})
+    for band in bands:
+        cands = [[c[0] for c in cs if 1.0 - c[1] <= band] for cs in crests_by_speed]
+        if consistent_times(cands, T_P_LOWEST_RATIO) is not None:
+            return band
+    return None
 
 
 def consistent_times(candidates: list[list[float]], lowest_ratio: float) -> list[float] | None:
@@ -448,6 +463,9 @@ def trend_verdicts(sw: dict, scatter: float | None = None) -> dict:
             out["T_p_crest_band"] = scatter
             out["T_p_crest_candidates_ms_over_v"] = dict(zip(SPEEDS, cands, strict=True))
             out["T_p_consistent_crests_ms"] = consistent_times(cands, T_P_LOWEST_RATIO)
+            out["T_p_smallest_consistent_band"] = smallest_consistent_band(
+                [v[x]["crests"] for x in SPEEDS]
+            )
         verdicts[t] = out
     return verdicts
 
@@ -566,7 +584,7 @@ def plots(conv, c2c, sw, sens) -> None:
         line = axes[1, 1].plot(SPEEDS, [v[x]["time_to_peak_ms"] for x in SPEEDS], "o-", label=t)
         scatter = mesh_scatter_band()
         for x in SPEEDS:
-            near = [c[0] for c in v[x]["crests"] if c[1] >= 1.0 - scatter]
+            near = [c[0] for c in v[x].get("crests", []) if c[1] >= 1.0 - scatter]
             axes[1, 1].plot([x] * len(near), near, "_", ms=12, color=line[0].get_color())
     axes[0, 0].set(
         xlabel="diameter (mm), 60.6 m/s", ylabel="50 us-mean peak (kN)", xscale="log", yscale="log"
@@ -859,6 +877,7 @@ def tp_diagnosis(trends: dict) -> str:
     if not all("T_p_crest_candidates_ms_over_v" in v for v in trends.values()):
         return ""
     band = next(iter(trends.values()))["T_p_crest_band"]
+    meshes = len(_mesh_scatter()["realisations_d"])
     speeds = " / ".join(f"{x:g}" for x in SPEEDS)
 
     def times(ts) -> str:
@@ -867,6 +886,7 @@ def tp_diagnosis(trends: dict) -> str:
     lines = []
     for t, v in trends.items():
         chosen = v["T_p_consistent_crests_ms"]
+        smallest = v["T_p_smallest_consistent_band"]
         ratios = ", ".join(
             f"{n.split('-')[1]} {r:.2f}" for n, r in v["T_p_smallest_ratio_by_filter"].items()
         )
@@ -875,6 +895,12 @@ def tp_diagnosis(trends: dict) -> str:
             f"fall {v['T_p_smallest_ratio_higher_over_lower_speed']:.2f}. One crest per speed "
             f"within {band:.1%} of its peak that meets the trend: "
             + (f"{times(chosen)} ms." if chosen else "none.")
+            + " The smallest band that has one: "
+            + (
+                f"{smallest:.2%}."
+                if smallest is not None
+                else f"none within {1 - CREST_FLOOR:.0%}."
+            )
             + f" Steepest fall through a record of lower bandwidth: {ratios}"
             f" (the trend asks >= {T_P_LOWEST_RATIO})."
         )
@@ -892,8 +918,10 @@ def tp_diagnosis(trends: dict) -> str:
     return (
         "\n## The time of the peak, diagnosed (v sweep, k = 20, quarter)\n\n"
         "A crest is a local maximum of the filtered force (butter4-50kHz). Those within "
-        f"{band:.1%} of the peak (two standard deviations of the ball's filtered peak over six "
-        "meshes, validation/mesh_scatter) could be the peak on another mesh of the same ball. "
+        f"{band:.1%} of the peak (two standard deviations of the ball's filtered peak over "
+        f"{meshes} meshes at 60.6 m/s, validation/mesh_scatter; used at every speed) could be the "
+        "peak on another mesh of the same ball; two crests swap places on another mesh within "
+        f"about {band * 2**0.5:.2%} (the scatter of their difference). "
         "The lower bandwidths are the same zero-phase Butterworth at a lower cut-off: what a "
         "force record that resolves less would call T_p. The bandwidth of the 149 tests' record "
         "is not known here (SPEC section 6 has their abstract only).\n\n"
