@@ -130,3 +130,36 @@ def test_tippmann_peak_time_diagnosis():
         assert (got is None) == (not ok)
         if got is not None:
             assert all(got[j] >= 0.8 * got[i] for i in range(4) for j in range(i + 1, 4))
+
+
+def test_surrogate_study_design_load_check():
+    """The 1-in-1000 load check of validation/surrogate_study on synthetic study records:
+    inside and outside the full-FE interval, an unbounded upper end, and no FE load at p."""
+    from hailfem.validation import Check, study_module
+
+    ss = study_module("surrogate_study")
+
+    def rec(model, load, ci, note=None):
+        m = {"load_kN": load, "ci_kN": ci, **({"note": note} if note else {})}
+        return {
+            "design_values": {"model": model, "per_impact": [{"p": 1e-3, "models": {model: m}}]}
+        }
+
+    cases = [
+        (rec("gpd_tail", 7.0, [6, 8]), rec("gpd_tail", 7.2, [6.5, 8.0]), True),
+        (rec("gpd_tail", 9.0, [8, 10]), rec("gpd_tail", 7.2, [6.5, 8.0]), False),
+        (rec("gpd_tail", 9.0, [8, 10]), rec("gpd_tail", 7.2, [6.5, None]), True),
+        (rec("gpd_tail", 6.0, [5, 7]), rec("gpd_tail", 7.2, [6.5, None]), False),
+    ]
+    for sa, sb, inside in cases:
+        check = Check("t", scope="surrogate", kind="target")
+        ss.design_load_check(sa, sb, 1e-3, check)
+        assert [c["passed"] for c in check.items] == [inside]
+    check = Check("t", scope="surrogate", kind="target")
+    out = ss.design_load_check(
+        rec("empirical", 7.0, [6, 8]),
+        rec("empirical", None, [None, None], "beyond the data"),
+        1e-3,
+        check,
+    )
+    assert check.items == [] and out["not_compared"] == "beyond the data"

@@ -64,7 +64,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="compile the solver's kernels for the default physics once (setup runs it)",
         description="Run one small stone (10 mm, coarse mesh) with the default physics so that "
         "numba compiles the solver's kernels and caches them beside hailfem's sources; later "
-        "runs load them in under a second. Other physics (--failure, --contact, ...) compile "
-        "on their first run. Touches no result or mesh cache.",
+        "runs load them instead of compiling (validation/field_S0_speed measures a first run "
+        "with and without this step). Other physics (--failure, --contact, ...) compile on "
+        "their first run. Touches no result or mesh cache.",
     )
     p.set_defaults(func=_compile)

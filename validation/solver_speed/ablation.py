@@ -31,20 +31,29 @@ NODAL = "hailfem/fem/models/nodal_pressure.py"
 ABLATIONS = {
     "velocity gradient at the end of the step (no mid-step gradients)": (
         FORCES,
-        "        det_mid, gm = tet_gradients(\n            x0 - half * u0,\n",
-        "        det_mid, gm = det_end, g\n"
-        "        _unused = tet_gradients(\n"
-        "            x0 - half * u0,\n",
+        "        det_mid, gm = tet_gradients(\n"
+        + "".join(
+            f"            {c}{n} - half * {u}{n},\n"
+            for n in range(4)
+            for c, u in (("x", "u"), ("y", "v"), ("z", "w"))
+        )
+        + "        )\n",
+        "        det_mid, gm = det_end, g\n",
     ),
     "no Hughes-Winget rotation of the deviator": (
         FORCES,
         "        if st == L.ACTIVE:\n            sxx, syy, szz, sxy, syz, szx = cayley_rotate(",
         "        if st == L.ACTIVE:\n            sxx, syy, szz, sxy, syz, szx = _keep(",
     ),
-    "no nodal-pressure prepass over the elements": (
+    # the element loop's body goes; the nodes then carry no volume, so their pressure (a log
+    # per node) is skipped as well
+    "no nodal-pressure prepass (its element loop and nodal pressures)": (
         NODAL,
-        "        q = det / 24.0\n",
-        "        continue\n        q = det / 24.0\n",
+        "        a, b, c, d = conn[e, 0], conn[e, 1], conn[e, 2], conn[e, 3]\n"
+        "        det = _det6(x, a, b, c, d)\n",
+        "        continue\n"
+        "        a, b, c, d = conn[e, 0], conn[e, 1], conn[e, 2], conn[e, 3]\n"
+        "        det = _det6(x, a, b, c, d)\n",
     ),
 }
 # the helpers some ablations call instead (appended to the file they change)

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -210,33 +211,41 @@ def largest_stones(table: Path, signal: str, n: int) -> list[dict]:
 
 def design_load_check(sa: dict, sb: dict, p: float, check: Check) -> dict:
     """The surrogate study's design load at per-impact probability ``p`` (its chosen model)
-    against the full-FE study's interval for the same model."""
-    row_a = next(r for r in sa["design_values"]["per_impact"] if r["p"] == p)
-    row_b = next(r for r in sb["design_values"]["per_impact"] if r["p"] == p)
+    against the full-FE study's interval for the same model.  An interval's missing upper
+    end is unbounded (the profile search found none); a missing lower end or load means the
+    full-FE study cannot give that model's load at ``p`` (beyond its data): no check."""
+    rows = {
+        name: next((r for r in s["design_values"]["per_impact"] if r["p"] == p), None)
+        for name, s in (("A", sa), ("B", sb))
+    }
     model = sa["design_values"]["model"]
-    load = row_a["models"][model]["load_kN"]
-    fe = row_b["models"][model]
+    load = rows["A"]["models"][model]["load_kN"] if rows["A"] else None
+    fe = rows["B"]["models"][model] if rows["B"] else {"load_kN": None, "ci_kN": [None, None]}
     lo, hi = fe["ci_kN"]
-    ok = None not in (load, lo, hi) and lo <= load <= hi
-    check(
-        f"the 1-in-{1 / p:.0f} impact load ({model}): surrogate study within the FE study's "
-        "95 % CI",
-        ok,
-        f"{load} vs FE {fe['load_kN']} [{lo}, {hi}] kN"
-        if None in (load, lo, hi)
-        else f"{load:.3f} vs FE {fe['load_kN']:.3f} [{lo:.3f}, {hi:.3f}] kN",
-        "inside the CI",
-        reason="issue 19's must-show: the design load with a stated exceedance probability per "
-        "impact, from the model the surrogate study chose, against the full-FE computation of "
-        "the same fields with the same model",
-    )
-    return {
+    out = {
         "p": p,
         "model": model,
         "surrogate_kN": load,
         "fe": fe,
         "fe_model": sb["design_values"]["model"],
     }
+    if load is None or lo is None or fe["load_kN"] is None:
+        out["not_compared"] = fe.get("note", "no load at this probability")
+        return out
+    top = math.inf if hi is None else hi
+    check(
+        f"the 1-in-{1 / p:.0f} impact load ({model}): surrogate study within the FE study's "
+        "95 % CI",
+        lo <= load <= top,
+        f"{load:.3f} vs FE {fe['load_kN']:.3f} [{lo:.3f}, "
+        + ("unbounded" if hi is None else f"{hi:.3f}")
+        + "] kN",
+        "inside the CI",
+        reason="issue 19's must-show: the design load with a stated exceedance probability per "
+        "impact, from the model the surrogate study chose, against the full-FE computation of "
+        "the same fields with the same model",
+    )
+    return out
 
 
 def compare_methods(cache: Path) -> list[list]:
@@ -413,7 +422,7 @@ def main(argv=None) -> dict:
         lo, hi = eb["lognormal_mle_ci"]
         ok = lo <= ea["lognormal_mle"] <= hi
         # the quick form's 12 FE fields hold too few stones above 3 kN for a CI that means much
-        if f0 <= (3 if a.quick else 4):
+        if f0 <= 3 or not a.quick:
             check(
                 f"P(F > {f0:g} kN): surrogate study within the FE study's 95 % CI",
                 ok,
