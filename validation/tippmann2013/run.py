@@ -594,8 +594,9 @@ def plots(conv, c2c, sw, sens) -> None:
     )
     axes[1, 0].set(xlabel="diameter (mm)", ylabel="time of peak (ms)", yscale="log")
     axes[1, 1].set(
+        title="dashes: crests within the peak's mesh scatter (2 sd)",
         xlabel="speed (m/s)",
-        ylabel="time of peak (ms); dashes: crests within the peak's mesh scatter",
+        ylabel="time of peak (ms); dashes: crests near it",
         yscale="log",
     )
     axes[0, 0].legend(fontsize=7)
