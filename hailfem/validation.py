@@ -36,6 +36,7 @@ __all__ = [
     "restamp",
     "script_main",
     "hertz_history",
+    "copy_code",
 ]
 
 # the failure treatment that was the default before issue 9 (erosion after tension persisting
@@ -47,6 +48,18 @@ ISSUE8_EROSION = {
     "tension_measure": "nodal",
     "distortion_erosion": 0.2,
 }
+
+
+def copy_code(src: Path, dst: Path) -> Path:
+    """A copy of the checkout ``src``'s ``hailfem`` in ``dst`` without its ``__pycache__``
+    (so without numba's compiled kernels), ``meshes/`` linked; returns ``dst``.  Run it with
+    ``PYTHONPATH=dst`` and the working directory inside ``dst``: ``python -m`` and ``-c`` put
+    the working directory first on the path."""
+    import shutil
+
+    shutil.copytree(src / "hailfem", dst / "hailfem", ignore=shutil.ignore_patterns("__pycache__"))
+    (dst / "meshes").symlink_to(src / "meshes")
+    return dst
 
 
 def cpu_name() -> str:

@@ -2,8 +2,9 @@
 
 numba compiles the fused time loop the first time a combination of physical models runs
 and caches the machine code beside hailfem's sources (:mod:`hailfem.fem.kernel_cache`):
-any later process loads it in a fraction of a second.  Setup runs this, so that a
-newcomer's first run does not spend its first 20-30 s compiling.
+any later process loads it instead of compiling.  Setup runs this, so that a newcomer's
+first run does not compile (``validation/field_S0_speed`` times the paper's S0 field as a
+newcomer's first run, with and without this step).
 """
 
 from __future__ import annotations

@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -105,8 +104,9 @@ np.savez(out, **res)
 
 
 def _copy_without_contraction(src: Path, dst: Path) -> Path:
-    shutil.copytree(src / "hailfem", dst / "hailfem", ignore=shutil.ignore_patterns("__pycache__"))
-    (dst / "meshes").symlink_to(src / "meshes")
+    from hailfem.validation import copy_code
+
+    copy_code(src, dst)
     tet = dst / "hailfem" / "fem" / "tet.py"
     text = tet.read_text()
     patched = text.replace('"contract", ', "")

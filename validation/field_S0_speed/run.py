@@ -22,14 +22,21 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-from hailfem.validation import ISSUE8_EROSION, Check, cpu_name, finish, recheck, script_main
+from hailfem.validation import (
+    ISSUE8_EROSION,
+    Check,
+    copy_code,
+    cpu_name,
+    finish,
+    recheck,
+    script_main,
+)
 
 HERE = Path(__file__).resolve().parent
 ISSUE8_DEFAULT = [  # the same options as command-line flags (the delay in us)
@@ -67,11 +74,7 @@ def newcomer(tmp: Path, compile_first: bool) -> dict:
     ``__pycache__`` beside the sources), optionally setup's ``hailfem compile``, then ``field
     run`` from empty mesh and stone caches; wall times (s)."""
     tag = "after-setup" if compile_first else "no-compile-step"
-    copy = tmp / f"newcomer-{tag}"
-    shutil.copytree(
-        ROOT / "hailfem", copy / "hailfem", ignore=shutil.ignore_patterns("__pycache__")
-    )
-    (copy / "meshes").symlink_to(ROOT / "meshes")
+    copy = copy_code(ROOT, tmp / f"newcomer-{tag}")
     env = {**os.environ, "PYTHONPATH": str(copy), "HAILFEM_CACHE": str(tmp / f"cache-{tag}")}
     out = {}
     if compile_first:

@@ -160,9 +160,10 @@ def evaluate(res: dict, check: Check, targets: bool = True) -> None:
                         s["std_over_mean"] <= CONTROL_TOL,
                         f"{s['std_over_mean']:.2%} (range {s['range_over_mean']:.2%})",
                         f"std within {CONTROL_TOL:.0%}",
-                        reason="the realisations change the element size by at most 0.6 %: "
-                        "without fracture the peak, a smooth function of the mesh, must "
-                        "barely move; what moves beyond this is the fracture's",
+                        reason="the realisations change the element size by at most "
+                        f"{max(abs(d) for d in row['realisations_d']):.1%}: without fracture "
+                        "the peak, a smooth function of the mesh, must barely move; what moves "
+                        "beyond this is the fracture's",
                         kind="conservation",
                         scope={"failure": "none"},
                     )

@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -77,10 +76,9 @@ print(min(st.simulate_stone(mk(20)).summary.ns_per_element_cycle for _ in range(
 
 
 def make_copy(where: Path, change: tuple[str, str, str] | None) -> Path:
-    shutil.copytree(
-        ROOT / "hailfem", where / "hailfem", ignore=shutil.ignore_patterns("__pycache__")
-    )
-    (where / "meshes").symlink_to(ROOT / "meshes")
+    from hailfem.validation import copy_code
+
+    copy_code(ROOT, where)
     if change:
         path, old, new = change
         f = where / path

@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -174,6 +175,7 @@ def crests(filtered: np.ndarray, interval: float) -> list[list[float]]:
     return [[float((i + 0.5) * interval * 1e3), float(f[i] / peak)] for i in idx]
 
 
+@cache
 def _mesh_scatter() -> dict:
     return json.loads((HERE.parent / "mesh_scatter" / "results.json").read_text())["classes"][BALL]
 
@@ -572,6 +574,7 @@ def plots(conv, c2c, sw, sens) -> None:
     save_figure(fig, HERE / "code_to_code.png")
 
     fig, axes = new_figure(2, 2, figsize=(12, 8))
+    scatter = mesh_scatter_band()
     for t, s in sw.items():
         d, v = s["D"], s["v"]
         axes[0, 0].plot(
@@ -582,7 +585,6 @@ def plots(conv, c2c, sw, sens) -> None:
             DIAMETERS_MM, [d[x]["time_to_peak_ms"] for x in DIAMETERS_MM], "o-", label=t
         )
         line = axes[1, 1].plot(SPEEDS, [v[x]["time_to_peak_ms"] for x in SPEEDS], "o-", label=t)
-        scatter = mesh_scatter_band()
         for x in SPEEDS:
             near = [c[0] for c in v[x].get("crests", []) if c[1] >= 1.0 - scatter]
             axes[1, 1].plot([x] * len(near), near, "_", ms=12, color=line[0].get_color())
