@@ -19,7 +19,9 @@ checked is what holds without one:
 * the sensitivity of the default to its inputs (tensile strength, crack speed, friction
   angle, dispersal, distortion limit) and to the contact (penalty against kinematic).
 
-Every stone runs through hailfem's result store, so a rerun reuses what is done.
+Every stone runs through hailfem's result store, so a rerun reuses what is done.  The T_p
+miss is diagnosed further in ``tensile_rate.py`` (the speed sweep under a rate-dependent
+tensile strength and under each sensitivity input).
 
     python validation/tippmann2013/run.py [--quick] [--workers N]
 """
