@@ -153,7 +153,7 @@ def test_surrogate_study_design_load_check():
     ]
     for sa, sb, inside in cases:
         check = Check("t", scope="surrogate", kind="target")
-        ss.design_load_check(sa, sb, 1e-3, check)
+        ss.design_load_check(sa, sb, 1e-3, check, "against B", "test")
         assert [c["passed"] for c in check.items] == [inside]
     check = Check("t", scope="surrogate", kind="target")
     out = ss.design_load_check(
@@ -161,5 +161,104 @@ def test_surrogate_study_design_load_check():
         rec("empirical", None, [None, None], "beyond the data"),
         1e-3,
         check,
+        "against B",
+        "test",
     )
     assert check.items == [] and out["not_compared"] == "beyond the data"
+
+
+def test_surrogate_study_design_checks():
+    """The design-load checks of validation/surrogate_study on synthetic records: the
+    1000-field load outside B's interval but inside D's, the same stones inside B's; D's
+    tail counted as FE or not; the report names every comparison."""
+    from hailfem.validation import Check, study_module
+
+    ss = study_module("surrogate_study")
+
+    def rec(load, ci, p3=0.04, p3_ci=(0.035, 0.045), xi=0.08, n=1000):
+        m = {"gpd_tail": {"load_kN": load, "ci_kN": ci}}
+        e = [
+            {"F0_kN": f0, "gpd_tail": p, "gpd_tail_ci": list(c)}
+            for f0, p, c in ((3.0, p3, p3_ci), (4.0, p3 / 3, (p3_ci[0] / 3, p3_ci[1] / 3)))
+        ]
+        return {
+            "n_fields": n,
+            "design_values": {"model": "gpd_tail", "per_impact": [{"p": 1e-3, "models": m}]},
+            "exceedance": e,
+            "tail_fit": {"fit": {"shape_xi": xi}},
+            "stone_counts": {"fe": 10},
+        }
+
+    sa, sb = rec(6.5, [6.0, 7.2]), rec(4.96, [4.43, 6.49], xi=-0.14, n=100)
+    sd = rec(6.45, [5.9, 7.1], 0.041)
+    on_b = rec(4.97, [4.4, 6.5], n=100)
+    for fe_above, tail_ok in ((50, True), (49, False)):
+        tail_fe = {
+            "study": sd,
+            "wall_s": 1.0,
+            "stone_counts": {"fe": 60, "predicted": 940},
+            "tail": {"run_by_fe": 40},
+            "threshold_quantile": 0.8,
+            "a_above_threshold": {"threshold_kN": 1.7, "above": 50, "fe": 12},
+            "d_above_threshold": {"threshold_kN": 1.7, "above": 50, "fe": fe_above},
+        }
+        check = Check("t", scope="surrogate", kind="target")
+        d = ss.design_checks(sa, sb, on_b, tail_fe, check)
+        got = {c["check"]: c["passed"] for c in check.items}
+        assert got == {
+            "the 1-in-1000 impact load (gpd_tail): surrogate study within the FE study's "
+            "95 % CI": False,
+            "the 1-in-1000 impact load (gpd_tail) on B's 100 fields: A's stones of those "
+            "fields within B's (full FE) 95 % CI": True,
+            "D's tail rests on FE: every peak above its tail threshold is an FE peak": tail_ok,
+            "the 1-in-1000 impact load (gpd_tail) of the 1000-field study within the 95 % CI "
+            "of the same study with its tail by FE (D)": True,
+            "the 1-in-1000 impact load: what the surrogate changes in the 1000-field study (A "
+            "against D, the same stones)": True,
+            "P(F > 3 kN) (gpd_tail) of the 1000-field study within the 95 % CI of D (its tail "
+            "by FE)": True,
+            "P(F > 4 kN) (gpd_tail) of the 1000-field study within the 95 % CI of D (its tail "
+            "by FE)": True,
+        }
+    text = ss._default_storm_report(
+        {
+            "n_fields": 1000,
+            "fe_fields": 100,
+            "largest_stones": [],
+            "held_out": {},
+            "design_load": d,
+        }
+    )
+    for row in ("against B (full FE)", "against D", "against B (100 of them"):
+        assert row in text
+    assert "49 of its 50 peaks above" in text
+
+
+def test_surrogate_study_exceedance_check():
+    """P(F > F0) of validation/surrogate_study by the study's design model against the
+    reference's interval for that model (not another model's): inside, outside, and no
+    check where the reference has no value."""
+    from hailfem.validation import Check, study_module
+
+    ss = study_module("surrogate_study")
+
+    def rec(model, gpd, gpd_ci, ln=0.5, ln_ci=(0.0, 1.0)):
+        e = {"F0_kN": 3.0, "gpd_tail": gpd, "gpd_tail_ci": gpd_ci}
+        e |= {"lognormal_mle": ln, "lognormal_mle_ci": list(ln_ci)}
+        return {"design_values": {"model": model}, "exceedance": [e]}
+
+    cases = [
+        (rec("gpd_tail", 0.04, [None, None]), rec("gpd_tail", 0.039, [0.035, 0.043]), [True]),
+        # inside the lognormal's interval, outside the design model's: a miss
+        (rec("gpd_tail", 0.05, [None, None]), rec("gpd_tail", 0.039, [0.035, 0.043]), [False]),
+        (
+            rec("lognormal", None, [None, None], 0.06),
+            rec("gpd_tail", 0.039, [0.035, 0.043]),
+            [True],
+        ),
+        (rec("gpd_tail", 0.04, [None, None]), rec("gpd_tail", None, [None, None]), []),
+    ]
+    for sa, sref, verdict in cases:
+        check = Check("t", scope="surrogate", kind="target")
+        ss.exceedance_check(sa, sref, 3.0, check, "against D", "test")
+        assert [c["passed"] for c in check.items] == verdict

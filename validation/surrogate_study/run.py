@@ -2,12 +2,16 @@
 
 A: the default 1000-field study with --surrogate from an empty cache, training included
 (target: <= 10 min on the 2-core machine).  B: fields 0-99 of the same seed, every stone
-by FE.  A's exceedance P(F > 1, 2, 3, 4 kN) must lie in B's 95 % CI, its lognormal
-parameters in B's CIs and its 1-in-1000 impact load (its design model) in B's CI for the
-same model (issue 19); A's five largest peaks must come from FE, and A's surrogate is held
-out on fields of seed 7 as C's is below.  Then the interpolants compared on A's training
-table: scipy's thin-plate RBF against scikit-learn's Gaussian process (held-out error, fit
-time).
+by FE.  A's exceedance P(F > 1, 2, 3, 4 kN) must lie in B's 95 % CI and its lognormal
+parameters in B's CIs (issue 10).  Issue 19's design load, the 1-in-1000 impact load by A's
+design model: against B's CI (A's 1000 fields against B's 100), and against full FE of the
+same stones twice: on B's fields (A's own stones of fields 0-99 against B, within B's CI)
+and on all 1000 (against D, A's fields again with every stone that could lie above A's tail
+threshold run by FE: within D's CI and within 5 % of D's load, and A's P(F > 3, 4 kN) by the
+same model within D's CIs).  A's five largest peaks must come from FE,
+and A's surrogate is held out on fields of seed 7 as C's is below.  Then the interpolants
+compared on A's training table: scipy's thin-plate RBF against scikit-learn's Gaussian
+process (held-out error, fit time).
 
 C (issue 19): a real storm (Heymsfield 2020 fall speeds, 15 m/s wind, a panel tilted
 30 deg: oblique stones sliding with friction), 1000 fields with --surrogate from an empty
@@ -209,43 +213,261 @@ def largest_stones(table: Path, signal: str, n: int) -> list[dict]:
     ]
 
 
-def design_load_check(sa: dict, sb: dict, p: float, check: Check) -> dict:
-    """The surrogate study's design load at per-impact probability ``p`` (its chosen model)
-    against the full-FE study's interval for the same model.  An interval's missing upper
-    end is unbounded (the profile search found none); a missing lower end or load means the
-    full-FE study cannot give that model's load at ``p`` (beyond its data): no check."""
+def design_load_check(sa: dict, sref: dict, p: float, check: Check, name: str, reason: str) -> dict:
+    """Study ``sa``'s design load at per-impact probability ``p`` (its chosen model) against
+    the reference study ``sref``'s interval for the same model, checked as the load's name
+    followed by ``name``.  An
+    interval's missing upper end is unbounded (the profile search found none); a missing
+    lower end or load means the reference cannot give that model's load at ``p`` (beyond
+    its data): no check."""
     rows = {
-        name: next((r for r in s["design_values"]["per_impact"] if r["p"] == p), None)
-        for name, s in (("A", sa), ("B", sb))
+        key: next((r for r in s["design_values"]["per_impact"] if r["p"] == p), None)
+        for key, s in (("A", sa), ("ref", sref))
     }
     model = sa["design_values"]["model"]
     load = rows["A"]["models"][model]["load_kN"] if rows["A"] else None
-    fe = rows["B"]["models"][model] if rows["B"] else {"load_kN": None, "ci_kN": [None, None]}
+    fe = rows["ref"]["models"][model] if rows["ref"] else {"load_kN": None, "ci_kN": [None, None]}
     lo, hi = fe["ci_kN"]
     out = {
         "p": p,
         "model": model,
         "surrogate_kN": load,
         "fe": fe,
-        "fe_model": sb["design_values"]["model"],
+        "fe_model": sref["design_values"]["model"],
     }
     if load is None or lo is None or fe["load_kN"] is None:
         out["not_compared"] = fe.get("note", "no load at this probability")
         return out
     top = math.inf if hi is None else hi
     check(
-        f"the 1-in-{1 / p:.0f} impact load ({model}): surrogate study within the FE study's "
-        "95 % CI",
+        f"the 1-in-{1 / p:.0f} impact load ({model}){name}",
         lo <= load <= top,
-        f"{load:.3f} vs FE {fe['load_kN']:.3f} [{lo:.3f}, "
+        f"{load:.3f} vs {fe['load_kN']:.3f} [{lo:.3f}, "
         + ("unbounded" if hi is None else f"{hi:.3f}")
         + "] kN",
         "inside the CI",
-        reason="issue 19's must-show: the design load with a stated exceedance probability per "
-        "impact, from the model the surrogate study chose, against the full-FE computation of "
-        "the same fields with the same model",
+        reason=reason,
     )
     return out
+
+
+def exceedance_check(sa: dict, sref: dict, f0: float, check: Check, name: str, reason: str) -> dict:
+    """P(F > f0) of study ``sa`` by its design model against ``sref``'s interval for the same
+    model (the lognormal MLE's or the GPD tail's; the empirical's bootstrap interval)."""
+    model = sa["design_values"]["model"]
+    key, ci = {
+        "lognormal": ("lognormal_mle", "lognormal_mle_ci"),
+        "gpd_tail": ("gpd_tail", "gpd_tail_ci"),
+        "empirical": ("empirical", "empirical_bootstrap_ci"),
+    }[model]
+    ea = next(e for e in sa["exceedance"] if e["F0_kN"] == f0)
+    eb = next(e for e in sref["exceedance"] if e["F0_kN"] == f0)
+    out = {"F0_kN": f0, "model": model, "value": ea[key], "reference": eb[key], "ci": eb[ci]}
+    if ea[key] is None or eb[key] is None or None in eb[ci]:
+        return {**out, "not_compared": f"no {model} value at {f0:g} kN"}
+    lo, hi = eb[ci]
+    check(
+        f"P(F > {f0:g} kN) ({model}) {name}",
+        lo <= ea[key] <= hi,
+        f"{ea[key]:.4g} vs {eb[key]:.4g} [{lo:.4g}, {hi:.4g}]",
+        "inside the CI",
+        reason=reason,
+    )
+    return out
+
+
+def subset_design_values(table: Path, signal: str, n_fields: int) -> dict:
+    """The design values (as a study's ``design_values``) of the stones of fields
+    0 .. ``n_fields`` - 1 of a study's ``stones.csv``: the statistics its own study of those
+    fields would compute from the same peaks (``hailfem.stats.study.study_statistics_from``:
+    positive peaks pooled, stone counts and largest peak per field)."""
+    import csv
+
+    from hailfem.stats.design_values import design_values
+    from hailfem.stats.empirical import EmpiricalTail
+    from hailfem.stats.lognormal import fit_lognormal
+    from hailfem.stats.tail import fit_tail
+
+    with open(table, newline="", encoding="utf-8") as fh:
+        rows = [r for r in csv.DictReader(fh) if int(r["field_index"]) < n_fields]
+    peaks = np.array([float(r[f"peak_force_{signal}_kN"]) * 1e3 for r in rows])
+    field = np.array([int(r["field_index"]) for r in rows])
+    positive = peaks > 0
+    counts = [int(np.count_nonzero(positive & (field == f))) for f in range(n_fields)]
+    maxima = np.array(
+        [peaks[field == f].max() if np.any(field == f) else 0.0 for f in range(n_fields)]
+    )
+    pk = peaks[positive]
+    dv = design_values(
+        fit_lognormal(pk, 0.95),
+        fit_tail(pk, confidence=0.95),
+        EmpiricalTail(pk, 0.95),
+        counts,
+        maxima,
+    )
+    return {"design_values": dv.to_dict()}
+
+
+def same_loads(a: dict, b: dict, rtol: float = 1e-9) -> bool:
+    """Whether two ``design_values`` give the same per-impact loads of every model."""
+    for ra, rb in zip(a["per_impact"], b["per_impact"], strict=True):
+        for model, ma in ra["models"].items():
+            x, y = ma["load_kN"], rb["models"][model]["load_kN"]
+            if (x is None) != (y is None) or (
+                x is not None and not math.isclose(x, y, rel_tol=rtol)
+            ):
+                return False
+    return a["model"] == b["model"]
+
+
+def tail_sources(table: Path, signal: str, threshold_kN: float) -> dict:
+    """How many of a study's peaks above ``threshold_kN`` came from FE."""
+    import csv
+
+    with open(table, newline="", encoding="utf-8") as fh:
+        rows = [r for r in csv.DictReader(fh) if float(r[f"peak_force_{signal}_kN"]) > threshold_kN]
+    return {
+        "threshold_kN": threshold_kN,
+        "above": len(rows),
+        "fe": sum(r["source"] == "fe" for r in rows),
+    }
+
+
+def tail_by_fe(tmp: Path, cache: Path, sa: dict, fields: int) -> dict | None:
+    """Study D: A's fields again with every stone that could lie above A's tail threshold u
+    run by FE (the tail rule's quantile set to u's, no budget): the full-FE computation of
+    the stones that decide A's tail fit, its design load and its exceedance above u.  D
+    runs after B and reuses the store: its surrogate is fitted to every FE stone there (A's,
+    the held-out stones', B's), so its predictions below the tail are not A's.  A stone the
+    surrogate underestimates by more than its largest held-out error stays predicted below
+    u; ``d_above_threshold`` counts what D's tail rests on.  None if A has no tail fit."""
+    fit = (sa.get("tail_fit") or {}).get("fit")
+    if fit is None:
+        return None
+    sd, wall = study(
+        tmp / "D",
+        cache,
+        fields,
+        [
+            "--surrogate",
+            "--surrogate-tail-quantile",
+            f"{fit['threshold_quantile']:g}",
+            "--surrogate-tail-budget",
+            str(10 * sa["stone_counts"]["distinct"]),
+        ],
+    )
+    sd_fit = (sd.get("tail_fit") or {}).get("fit")
+    return {
+        "study": sd,
+        "wall_s": wall,
+        "stone_counts": sd["stone_counts"],
+        "tail": sd["surrogate"].get("tail") or {},
+        "threshold_quantile": fit["threshold_quantile"],
+        "a_above_threshold": tail_sources(
+            tmp / "A" / "stones.csv", sa["signal"], fit["threshold_kN"]
+        ),
+        "d_above_threshold": None
+        if sd_fit is None
+        else tail_sources(tmp / "D" / "stones.csv", sd["signal"], sd_fit["threshold_kN"]),
+    }
+
+
+TAIL_REASON = (
+    "issue 19's must-show: the design load and P(F > 3, 4 kN) against a full-FE computation "
+    "of the stones that decide them (D: every stone that could lie above the tail threshold "
+    "by FE), within its 95 % CI"
+)
+SAME_FIELDS_REASON = (
+    "issue 10's criterion on the design load: on the same fields (B's), the surrogate must "
+    "not move it by more than the full-FE study's sampling uncertainty (its 95 % CI)"
+)
+AGAINST_B_REASON = (
+    "A's load on all its fields against B's interval on a subset of them: B's interval also "
+    "carries the sampling of the fields B does not have, and at p = 1e-3 below 1/n of B's "
+    "stones it is an extrapolation (the issue-10 checks above stay within B's data); the two "
+    "checks on the same stones separate the surrogate from that sampling"
+)
+
+
+def design_checks(
+    sa: dict, sb: dict, on_b_fields: dict, tail_fe: dict | None, check: Check
+) -> dict:
+    """A's 1-in-1000 impact load against full FE: on B's fields (A's own stones of B's fields
+    against B), at all of A's fields (against D, A's tail by FE; also A's P(F > 3, 4 kN) by
+    its design model) and, as first checked, against B's interval."""
+    other = design_load_check(
+        sa, sb, 1e-3, check, ": surrogate study within the FE study's 95 % CI", AGAINST_B_REASON
+    )
+    same = design_load_check(
+        on_b_fields,
+        sb,
+        1e-3,
+        check,
+        f" on B's {sb['n_fields']} fields: A's stones of those fields within B's (full FE) 95 % CI",
+        SAME_FIELDS_REASON,
+    )
+    out = {
+        "on_b_fields": {**same, "subset_model": on_b_fields["design_values"]["model"]},
+        "against_b": other,
+        "tail_shape": {"A": _shape(sa), "B": _shape(sb)},
+    }
+    if tail_fe is None:
+        return {**out, "d": None, "not_compared": "A has no tail fit: no study D"}
+    sd = tail_fe["study"]
+    above = tail_fe["d_above_threshold"]
+    if above is not None:
+        check(
+            "D's tail rests on FE: every peak above its tail threshold is an FE peak",
+            above["fe"] == above["above"],
+            f"{above['fe']} of {above['above']} above {above['threshold_kN']:.3f} kN",
+            "all",
+            reason="the comparison with D is one with full FE only if D's tail is FE",
+            kind="conservation",
+        )
+    full = design_load_check(
+        sa,
+        sd,
+        1e-3,
+        check,
+        f" of the {sa['n_fields']}-field study within the 95 % CI of the same study with its "
+        "tail by FE (D)",
+        TAIL_REASON,
+    )
+    if full.get("surrogate_kN") is not None and full["fe"].get("load_kN"):
+        shift = full["surrogate_kN"] / full["fe"]["load_kN"] - 1
+        check(
+            f"the 1-in-1000 impact load: what the surrogate changes in the {sa['n_fields']}-field "
+            "study (A against D, the same stones)",
+            abs(shift) <= TOLERANCE,
+            f"{shift:+.2%} ({full['surrogate_kN']:.3f} vs {full['fe']['load_kN']:.3f} kN)",
+            f"<= {TOLERANCE:.0%}",
+            reason="paired (the same fields and stones), so no sampling in it: the surrogate "
+            "may move the design load by no more than the error the issue allows its peaks",
+        )
+    exceed = [
+        exceedance_check(
+            sa,
+            sd,
+            f0,
+            check,
+            f"of the {sa['n_fields']}-field study within the 95 % CI of D (its tail by FE)",
+            TAIL_REASON,
+        )
+        for f0 in (3.0, 4.0)
+    ]
+    out["tail_shape"]["D"] = _shape(sd)
+    return {
+        **out,
+        **full,
+        "exceedance_against_d": exceed,
+        "d": {k: v for k, v in tail_fe.items() if k != "study"},
+    }
+
+
+def _shape(s: dict) -> float | None:
+    """The GPD shape xi of a study's tail fit (None without one)."""
+    fit = (s.get("tail_fit") or {}).get("fit")
+    return None if fit is None else fit["shape_xi"]
 
 
 def compare_methods(cache: Path) -> list[list]:
@@ -328,9 +550,90 @@ def _kn(x) -> str:
     return "none" if x is None else f"{x:.3f}"
 
 
+def _ci(ci: list) -> str:
+    lo, hi = ci
+    return f"{_kn(lo)}-{'unbounded' if hi is None else _kn(hi)}"
+
+
+def _detectable(row: dict) -> str:
+    """The shifts of the load, relative to the reference's, that its interval would catch."""
+    ref, (lo, hi) = row["fe"]["load_kN"], row["fe"]["ci_kN"]
+    if not ref or lo is None:
+        return "none"
+    return f"below {lo / ref - 1:+.0%} or " + (
+        "(none above)" if hi is None else f"above {hi / ref - 1:+.0%}"
+    )
+
+
+def _design_rows(d: dict) -> list[list]:
+    dl = d["design_load"]
+    rows = []
+    for what, row in (
+        (f"A's stones of B's {d['fe_fields']} fields against B (full FE)", dl["on_b_fields"]),
+        (
+            f"A ({d['n_fields']} fields) against D (the same, its tail by FE)",
+            dl if dl.get("d") else None,
+        ),
+        (
+            f"A ({d['n_fields']} fields) against B ({d['fe_fields']} of them, full FE)",
+            dl["against_b"],
+        ),
+    ):
+        if row is None or "fe" not in row:
+            continue
+        rows.append(
+            [
+                what,
+                _kn(row["surrogate_kN"]),
+                _kn(row["fe"]["load_kN"]),
+                _ci(row["fe"]["ci_kN"]),
+                _pct(row["surrogate_kN"], row["fe"]["load_kN"]),
+                _detectable(row),
+                row["fe_model"],
+            ]
+        )
+    return rows
+
+
 def _default_storm_report(d: dict) -> str:
     """Study A's tail: its largest stones, held out on seed 7, the 1-in-1000 load."""
     dl = d["design_load"]
+    dd, xi = dl.get("d"), dl["tail_shape"]
+    tail = (
+        f"\n\nThe 1-in-{1 / dl['against_b']['p']:.0f} impact load by A's design model "
+        f"({dl['against_b']['model']}) against full FE:\n\n"
+        + markdown_table(
+            [
+                "comparison",
+                "load kN",
+                "reference kN",
+                "reference 95 % CI kN",
+                "shift",
+                "a shift the CI catches",
+                "reference's own design model",
+            ],
+            _design_rows(d),
+        )
+        + f"\n\nThe GPD tail's shape: {_fmt(xi['A'])} on A's {d['n_fields']} fields, "
+        f"{_fmt(xi.get('D'))} on D's, {_fmt(xi['B'])} on B's {d['fe_fields']}.\n"
+    )
+    if dd:
+        above, a_above = dd["d_above_threshold"], dd["a_above_threshold"]
+        tail += (
+            f"\nD: A's {d['n_fields']} fields with the tail rule's quantile at A's threshold "
+            f"quantile {dd['threshold_quantile']:g} and no budget: "
+            f"{dd['tail'].get('run_by_fe', 0)} tail stones by FE, {dd['stone_counts']['fe']} "
+            f"FE stones in all, {dd['wall_s']:.0f} s after A's and B's runs were stored (its "
+            "surrogate is fitted to every stored FE stone). "
+            + (
+                f"{above['fe']} of its {above['above']} peaks above its threshold "
+                f"{above['threshold_kN']:.3f} kN are FE"
+                if above
+                else "no tail fit"
+            )
+            + f"; in A, {a_above['fe']} of {a_above['above']} above "
+            f"{a_above['threshold_kN']:.3f} kN.\n"
+        )
     return (
         "\n## A: the default storm's tail\n\n"
         + markdown_table(
@@ -342,11 +645,16 @@ def _default_storm_report(d: dict) -> str:
         )
         + "\n\n"
         + _held_out_table(d["held_out"])
-        + f"\n\nThe 1-in-{1 / dl['p']:.0f} impact load from A's design model ({dl['model']}): "
-        f"{_kn(dl['surrogate_kN'])} kN; B (full FE, 100 fields) with the same model: "
-        f"{_kn(dl['fe']['load_kN'])} kN, 95 % CI {_kn(dl['fe']['ci_kN'][0])}-"
-        f"{_kn(dl['fe']['ci_kN'][1])} kN; B's own design model: {dl['fe_model']}.\n"
+        + tail
     )
+
+
+def _pct(x: float | None, ref: float | None) -> str:
+    return "none" if x is None or not ref else f"{x / ref - 1:+.2%}"
+
+
+def _fmt(x: float | None) -> str:
+    return "none" if x is None else f"{x:+.3f}"
 
 
 def _storm_report(c: dict | None) -> str:
@@ -413,6 +721,26 @@ def main(argv=None) -> dict:
             }
         )
         sb, wall_b = study(tmp / "B", cache, n_fe, extra)
+        on_b_fields = None
+        if not a.quick:
+            a_table = tmp / "A" / "stones.csv"
+            on_b_fields = subset_design_values(a_table, sa["signal"], n_fe)
+            # the subset's statistics must be the study's own: on all of A's fields, A's loads
+            # (to rounding: stones.csv holds the peaks in kN)
+            mine = subset_design_values(a_table, sa["signal"], n_sur)["design_values"]
+            check(
+                "the statistics of a subset of fields (B's fields) as the study computes them: "
+                "on all of A's fields, A's loads",
+                same_loads(mine, sa["design_values"]),
+                "every model's per-impact load within 1e-9"
+                if same_loads(mine, sa["design_values"])
+                else "differ",
+                "rel. 1e-9",
+                reason="the like-for-like check on B's fields recomputes A's statistics from its "
+                "stones.csv; it must be the study's own computation",
+                kind="conservation",
+            )
+        tail_fe = None if a.quick else tail_by_fe(tmp, cache, sa, n_sur)
         methods = compare_methods(cache)
         storm = None if a.quick else real_storm(tmp, n_sur)
     sur = sa["surrogate"]
@@ -451,7 +779,7 @@ def main(argv=None) -> dict:
         )
     design = None
     if not a.quick:  # the quick form's 40 fields have no tail worth the name
-        design = design_load_check(sa, sb, 1e-3, check)
+        design = design_checks(sa, sb, on_b_fields, tail_fe, check)
         check(
             f"default storm: the {len(largest)} largest peaks of the {sa['n_fields']}-field "
             "study come from FE",
@@ -483,6 +811,17 @@ def main(argv=None) -> dict:
         ],
         ["B: full FE", sb["n_fields"], sb["stone_counts"]["fe"], 0, wall_b, ""],
     ]
+    if tail_fe is not None:
+        table.append(
+            [
+                "D: A with its tail by FE (after A's cache)",
+                tail_fe["study"]["n_fields"],
+                tail_fe["stone_counts"]["fe"],
+                tail_fe["stone_counts"]["predicted"],
+                tail_fe["wall_s"],
+                tail_fe["study"]["surrogate"]["held_out_rms_peak_error"],
+            ]
+        )
     results = {
         "case": "surrogate-accelerated study against full FE of the same fields",
         "studies": {
@@ -501,7 +840,13 @@ def main(argv=None) -> dict:
             },
         },
         "methods": methods,
-        "default_storm": {"largest_stones": largest, "held_out": held, "design_load": design},
+        "default_storm": {
+            "n_fields": n_sur,
+            "fe_fields": n_fe,
+            "largest_stones": largest,
+            "held_out": held,
+            "design_load": design,
+        },
         "real_storm": storm,
     }
     if not a.quick:
