@@ -213,6 +213,22 @@ def largest_stones(table: Path, signal: str, n: int) -> list[dict]:
     ]
 
 
+def inside_ci(
+    check: Check, name: str, value: float, ref: float, ci, vs: str = "FE ", **meta
+) -> bool:
+    """Check ``name``: ``value`` inside the reference's interval ``ci`` (its value ``ref``)."""
+    lo, hi = ci
+    ok = lo <= value <= hi
+    check(
+        name,
+        ok,
+        f"{value:.4g} vs {vs}{ref:.4g} [{lo:.4g}, {hi:.4g}]",
+        "inside the CI",
+        **meta,
+    )
+    return ok
+
+
 def design_load_check(sa: dict, sref: dict, p: float, check: Check, name: str, reason: str) -> dict:
     """Study ``sa``'s design load at per-impact probability ``p`` (its chosen model) against
     the reference study ``sref``'s interval for the same model, checked as the load's name
@@ -265,13 +281,8 @@ def exceedance_check(sa: dict, sref: dict, f0: float, check: Check, name: str, r
     out = {"F0_kN": f0, "model": model, "value": ea[key], "reference": eb[key], "ci": eb[ci]}
     if ea[key] is None or eb[key] is None or None in eb[ci]:
         return {**out, "not_compared": f"no {model} value at {f0:g} kN"}
-    lo, hi = eb[ci]
-    check(
-        f"P(F > {f0:g} kN) ({model}) {name}",
-        lo <= ea[key] <= hi,
-        f"{ea[key]:.4g} vs {eb[key]:.4g} [{lo:.4g}, {hi:.4g}]",
-        "inside the CI",
-        reason=reason,
+    inside_ci(
+        check, f"P(F > {f0:g} kN) ({model}) {name}", ea[key], eb[key], eb[ci], "", reason=reason
     )
     return out
 
@@ -748,14 +759,14 @@ def main(argv=None) -> dict:
     for ea, eb in zip(sa["exceedance"], sb["exceedance"], strict=True):
         f0 = ea["F0_kN"]
         lo, hi = eb["lognormal_mle_ci"]
-        ok = lo <= ea["lognormal_mle"] <= hi
         # the quick form's 12 FE fields hold too few stones above 3 kN for a CI that means much
         if f0 <= 3 or not a.quick:
-            check(
+            inside_ci(
+                check,
                 f"P(F > {f0:g} kN): surrogate study within the FE study's 95 % CI",
-                ok,
-                f"{ea['lognormal_mle']:.4g} vs FE {eb['lognormal_mle']:.4g} [{lo:.4g}, {hi:.4g}]",
-                "inside the CI",
+                ea["lognormal_mle"],
+                eb["lognormal_mle"],
+                (lo, hi),
             )
         rows.append(
             [
@@ -770,12 +781,8 @@ def main(argv=None) -> dict:
         )
     ma, mb = sa["lognormal_mle"], sb["lognormal_mle"]
     for q, ci in (("median_kN", "median_kN_ci"), ("sigma", "sigma_ci")):
-        lo, hi = mb[ci]
-        check(
-            f"lognormal {q}: surrogate study within the FE study's CI",
-            lo <= ma[q] <= hi,
-            f"{ma[q]:.4g} vs FE {mb[q]:.4g} [{lo:.4g}, {hi:.4g}]",
-            "inside the CI",
+        inside_ci(
+            check, f"lognormal {q}: surrogate study within the FE study's CI", ma[q], mb[q], mb[ci]
         )
     design = None
     if not a.quick:  # the quick form's 40 fields have no tail worth the name
