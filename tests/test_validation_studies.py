@@ -1,5 +1,7 @@
 """Every validation study in its reduced form: it asserts its own physics (see each run.py)."""
 
+import json
+
 import pytest
 
 from hailfem.cli import main
@@ -232,6 +234,30 @@ def test_surrogate_study_design_checks():
     for row in ("against B (full FE)", "against D", "against B (100 of them"):
         assert row in text
     assert "49 of its 50 peaks above" in text
+
+
+def test_surrogate_study_steps_resume(tmp_path):
+    """A step of validation/surrogate_study recorded in its folder is read back, not run
+    again; one without a recorded wall runs; without a folder every step runs."""
+    from hailfem.validation import study_module
+
+    ss = study_module("surrogate_study")
+    calls = []
+
+    def go(name):
+        def write():
+            calls.append(name)
+            (tmp_path / f"{name}.json").write_text(json.dumps({"n": len(calls)}))
+
+        return write
+
+    out = ss.Steps(tmp_path).run("A", tmp_path / "A.json", go("A"))
+    again = ss.Steps(tmp_path).run("A", tmp_path / "A.json", go("A"))
+    assert calls == ["A"] and again == out
+    (tmp_path / "B.json").write_text("{}")  # output without a recorded wall: runs
+    ss.Steps(tmp_path).run("B", tmp_path / "B.json", go("B"))
+    ss.Steps(None).run("A", tmp_path / "A.json", go("A"))
+    assert calls == ["A", "B", "A"]
 
 
 def test_surrogate_study_exceedance_check():

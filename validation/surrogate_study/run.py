@@ -30,9 +30,11 @@ FE cost per stone that validation/mesh_scatter measured on this storm's stones.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -49,29 +51,49 @@ ROOT = HERE.parents[1]
 TOLERANCE = SurrogateOptions().tolerance  # the default held-out peak error target
 
 
-def study(out: Path, cache: Path, fields: int, extra: list[str]) -> tuple[dict, float]:
+class Steps:
+    """The steps of a run kept in a folder (``--dir``): each step's wall time is recorded in
+    ``walls.json`` when it ends; a step whose output and wall are there is read back instead
+    of run again, so an interrupted run resumes.  Without a folder every step runs."""
+
+    def __init__(self, folder: Path | None):
+        self.path = None if folder is None else folder / "walls.json"
+        self.walls = (
+            json.loads(self.path.read_text())
+            if self.path is not None and self.path.exists()
+            else {}
+        )
+
+    def run(self, name: str, output: Path, go) -> tuple[dict, float]:
+        """``go()`` writes ``output`` (JSON); returns it and the step's wall time (s)."""
+        if name in self.walls and output.exists():
+            return json.loads(output.read_text()), float(self.walls[name]["wall_s"])
+        t0 = time.perf_counter()
+        go()
+        wall = time.perf_counter() - t0
+        self.walls[name] = {"wall_s": wall}
+        if self.path is not None:
+            from hailfem.atomic import atomic_write_text
+
+            atomic_write_text(self.path, json.dumps(self.walls, indent=1) + "\n")
+        return json.loads(output.read_text()), wall
+
+
+NO_STEPS = Steps(None)
+
+
+def study(
+    out: Path, cache: Path, fields: int, extra: list[str], steps: Steps = NO_STEPS
+) -> tuple[dict, float]:
     env = {**os.environ, "HAILFEM_CACHE": str(cache)}
-    t0 = time.perf_counter()
-    subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "hailfem",
-            "study",
-            "--fields",
-            str(fields),
-            "--out",
-            str(out),
-            "--no-progress",
-            *extra,
-        ],
-        check=True,
-        env=env,
-        capture_output=True,
-        text=True,
-    )
-    wall = time.perf_counter() - t0
-    return json.loads((out / "study.json").read_text()), wall
+    cmd = [sys.executable, "-m", "hailfem", "study", "--fields", str(fields), "--out", str(out)]
+
+    def go():
+        subprocess.run(
+            [*cmd, "--no-progress", *extra], check=True, env=env, capture_output=True, text=True
+        )
+
+    return steps.run(out.name, out / "study.json", go)
 
 
 REAL_STORM = [
@@ -92,25 +114,28 @@ HELD_OUT = {  # name: surrogate check options
 }
 
 
-def surrogate_check(out: Path, cache: Path, extra: list[str]) -> dict:
+def surrogate_check(out: Path, cache: Path, extra: list[str], steps: Steps = NO_STEPS) -> dict:
     env = {**os.environ, "HAILFEM_CACHE": str(cache)}
-    subprocess.run(
-        [sys.executable, "-m", "hailfem", "surrogate", "check", "--seed", "7", "--out", str(out)]
-        + ["--no-progress", *extra],
-        check=True,
-        env=env,
-        capture_output=True,
-        text=True,
-    )
-    return json.loads((out / "surrogate_check.json").read_text())
+
+    def go():
+        subprocess.run(
+            [sys.executable, "-m", "hailfem", "surrogate", "check", "--seed", "7", "--out"]
+            + [str(out), "--no-progress", *extra],
+            check=True,
+            env=env,
+            capture_output=True,
+            text=True,
+        )
+
+    return steps.run(out.name, out / "surrogate_check.json", go)[0]
 
 
-def real_storm(tmp: Path, fields: int) -> dict:
+def real_storm(tmp: Path, fields: int, steps: Steps = NO_STEPS) -> dict:
     """Study C and its held-out checks (see the module's text)."""
     cache = tmp / "cache-real-storm"
-    sc, wall = study(tmp / "C", cache, fields, ["--surrogate", *REAL_STORM])
+    sc, wall = study(tmp / "C", cache, fields, ["--surrogate", *REAL_STORM], steps)
     held = {
-        name: surrogate_check(tmp / f"C-{i}", cache, [*REAL_STORM, *opts])
+        name: surrogate_check(tmp / f"C-{i}", cache, [*REAL_STORM, *opts], steps)
         for i, (name, opts) in enumerate(HELD_OUT.items())
     }
     scatter = json.loads((ROOT / "validation" / "mesh_scatter" / "results.json").read_text())
@@ -344,7 +369,9 @@ def tail_sources(table: Path, signal: str, threshold_kN: float) -> dict:
     }
 
 
-def tail_by_fe(tmp: Path, cache: Path, sa: dict, fields: int) -> dict | None:
+def tail_by_fe(
+    tmp: Path, cache: Path, sa: dict, fields: int, steps: Steps = NO_STEPS
+) -> dict | None:
     """Study D: A's fields again with every stone that could lie above A's tail threshold u
     run by FE (the tail rule's quantile set to u's, no budget): the full-FE computation of
     the stones that decide A's tail fit, its design load and its exceedance above u.  D
@@ -366,6 +393,7 @@ def tail_by_fe(tmp: Path, cache: Path, sa: dict, fields: int) -> dict | None:
             "--surrogate-tail-budget",
             str(10 * sa["stone_counts"]["distinct"]),
         ],
+        steps,
     )
     sd_fit = (sd.get("tail_fit") or {}).get("fit")
     return {
@@ -660,6 +688,16 @@ def _default_storm_report(d: dict) -> str:
     )
 
 
+def _walls_report(walls: dict) -> str:
+    """Each step's wall time and where it comes from (a resumed step's, from its record)."""
+    rows = [
+        [n, w["wall_s"], w.get("source", "measured when the step ran")] for n, w in walls.items()
+    ]
+    if not rows:
+        return ""
+    return "\n\n## Wall time of each step\n\n" + markdown_table(["step", "wall s", "source"], rows)
+
+
 def _pct(x: float | None, ref: float | None) -> str:
     return "none" if x is None or not ref else f"{x / ref - 1:+.2%}"
 
@@ -698,6 +736,11 @@ def main(argv=None) -> dict:
     ap.add_argument("--fields", type=int, default=1000)
     ap.add_argument("--fe-fields", type=int, default=100)
     ap.add_argument(
+        "--dir",
+        help="keep the studies in this folder (default: a temporary one); a rerun with the same "
+        "folder resumes, reusing every step whose output and wall time it recorded",
+    )
+    ap.add_argument(
         "--restamp", action="store_true", help="add scope, kind and reason to stored checks"
     )
     a = ap.parse_args(argv)
@@ -718,20 +761,31 @@ def main(argv=None) -> dict:
     )
     if a.restamp:
         return restamp(HERE, check, "scope, kind and reason added by --restamp; not rerun")
-    with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
+    with contextlib.ExitStack() as stack:
+        if a.dir:
+            tmp = Path(a.dir)
+            tmp.mkdir(parents=True, exist_ok=True)
+        else:
+            tmp = Path(stack.enter_context(tempfile.TemporaryDirectory()))
+        steps = Steps(tmp if a.dir else None)
         cache = tmp / "cache"
-        sa, wall_a = study(tmp / "A", cache, n_sur, ["--surrogate", *extra])
+        # A from an empty cache of its own (its time is a target; its training table is the
+        # one the interpolants are compared on); the later steps reuse its FE stones
+        cache_a = tmp / "cache-A"
+        if "A" not in steps.walls:
+            shutil.rmtree(cache_a, ignore_errors=True)
+        sa, wall_a = study(tmp / "A", cache_a, n_sur, ["--surrogate", *extra], steps)
+        shutil.copytree(cache_a, cache, dirs_exist_ok=True)
         largest = largest_stones(tmp / "A" / "stones.csv", sa["signal"], 5)
         held = (
             {}
             if a.quick
             else {
-                name: surrogate_check(tmp / f"A-{i}", cache, opts)
+                name: surrogate_check(tmp / f"A-{i}", cache, opts, steps)
                 for i, (name, opts) in enumerate(HELD_OUT.items())
             }
         )
-        sb, wall_b = study(tmp / "B", cache, n_fe, extra)
+        sb, wall_b = study(tmp / "B", cache, n_fe, extra, steps)
         on_b_fields = None
         if not a.quick:
             a_table = tmp / "A" / "stones.csv"
@@ -751,9 +805,10 @@ def main(argv=None) -> dict:
                 "stones.csv; it must be the study's own computation",
                 kind="conservation",
             )
-        tail_fe = None if a.quick else tail_by_fe(tmp, cache, sa, n_sur)
-        methods = compare_methods(cache)
-        storm = None if a.quick else real_storm(tmp, n_sur)
+        tail_fe = None if a.quick else tail_by_fe(tmp, cache, sa, n_sur, steps)
+        methods = compare_methods(cache_a)
+        storm = None if a.quick else real_storm(tmp, n_sur, steps)
+        walls = dict(steps.walls)
     sur = sa["surrogate"]
     rows = []
     for ea, eb in zip(sa["exceedance"], sb["exceedance"], strict=True):
@@ -821,7 +876,7 @@ def main(argv=None) -> dict:
     if tail_fe is not None:
         table.append(
             [
-                "D: A with its tail by FE (after A's cache)",
+                "D: A with its tail by FE (after A's and B's runs)",
                 tail_fe["study"]["n_fields"],
                 tail_fe["stone_counts"]["fe"],
                 tail_fe["stone_counts"]["predicted"],
@@ -855,6 +910,9 @@ def main(argv=None) -> dict:
             "design_load": design,
         },
         "real_storm": storm,
+        "step_walls_s": walls,
+        # the steps' own walls: a resumed run's process time would leave out what it reused
+        "wall_time_s": sum(w["wall_s"] for w in walls.values()) if walls else None,
     }
     if not a.quick:
         report = (
@@ -886,6 +944,7 @@ def main(argv=None) -> dict:
             + _method_verdict(methods)
             + _default_storm_report(results["default_storm"])
             + _storm_report(storm)
+            + _walls_report(walls)
         )
         return finish(HERE, results, report, check)
     check.assert_all()
