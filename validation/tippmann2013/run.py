@@ -942,6 +942,31 @@ def tp_diagnosis(trends: dict) -> str:
             ],
             rows,
         )
+        + _tensile_rate_diagnosis()
+    )
+
+
+def _tensile_rate_diagnosis() -> str:
+    """What ``tensile_rate.py`` found, read from its ``tensile_rate.json`` (if it ran)."""
+    path = HERE / "tensile_rate.json"
+    if not path.exists():
+        return ""
+    tr = json.loads(path.read_text())
+    rows = [
+        [f"(v/60.6)^{m}", " / ".join(f"{t:.4f}" for t in r["T_p_ms"]), r["T_p_steepest_fall"]]
+        for m, r in tr["by_exponent"].items()
+    ] + [
+        [n, " / ".join(f"{t:.4f}" for t in r["T_p_ms"]), r["T_p_steepest_fall"]]
+        for n, r in tr["by_input"].items()
+    ]
+    t13 = [r["T_p_ms"][0] for part in ("by_exponent", "by_input") for r in tr[part].values()]
+    met = tr["exponents_meeting_the_trend"] + tr["inputs_meeting_the_trend"]
+    return (
+        f"\n\nThe same sweep with the tensile strength set by the speed ({tr['law']}) and under "
+        "each sensitivity input (`tensile_rate.py`, diagnosis): "
+        + (f"met by {', '.join(map(str, met))}" if met else "no variant meets the trend")
+        + f"; T_p at 13 m/s {min(t13):.4f}-{max(t13):.4f} ms over all of them.\n\n"
+        + markdown_table(["tensile strength or input", "T_p ms", "smallest T_p ratio"], rows)
     )
 
 
