@@ -218,12 +218,17 @@ def held_out_checks(label: str, held: dict, check: Check) -> None:
             )
 
 
-def largest_stones(table: Path, signal: str, n: int) -> list[dict]:
-    """The ``n`` stones of a study's ``stones.csv`` with the largest peaks of ``signal``."""
+def stone_rows(table: Path) -> list[dict]:
+    """The rows of a study's ``stones.csv`` (one per stone, text values)."""
     import csv
 
     with open(table, newline="", encoding="utf-8") as fh:
-        rows = list(csv.DictReader(fh))
+        return list(csv.DictReader(fh))
+
+
+def largest_stones(table: Path, signal: str, n: int) -> list[dict]:
+    """The ``n`` stones of a study's ``stones.csv`` with the largest peaks of ``signal``."""
+    rows = stone_rows(table)
     col = f"peak_force_{signal}_kN"
     rows.sort(key=lambda r: float(r[col]), reverse=True)
     return [
@@ -257,10 +262,9 @@ def inside_ci(
 def design_load_check(sa: dict, sref: dict, p: float, check: Check, name: str, reason: str) -> dict:
     """Study ``sa``'s design load at per-impact probability ``p`` (its chosen model) against
     the reference study ``sref``'s interval for the same model, checked as the load's name
-    followed by ``name``.  An
-    interval's missing upper end is unbounded (the profile search found none); a missing
-    lower end or load means the reference cannot give that model's load at ``p`` (beyond
-    its data): no check."""
+    followed by ``name``.  An interval's missing upper end is unbounded (the profile search
+    found none); a missing lower end or load means the reference cannot give that model's
+    load at ``p`` (beyond its data): no check."""
     rows = {
         key: next((r for r in s["design_values"]["per_impact"] if r["p"] == p), None)
         for key, s in (("A", sa), ("ref", sref))
@@ -317,15 +321,12 @@ def subset_design_values(table: Path, signal: str, n_fields: int) -> dict:
     0 .. ``n_fields`` - 1 of a study's ``stones.csv``: the statistics its own study of those
     fields would compute from the same peaks (``hailfem.stats.study.study_statistics_from``:
     positive peaks pooled, stone counts and largest peak per field)."""
-    import csv
-
     from hailfem.stats.design_values import design_values
     from hailfem.stats.empirical import EmpiricalTail
     from hailfem.stats.lognormal import fit_lognormal
     from hailfem.stats.tail import fit_tail
 
-    with open(table, newline="", encoding="utf-8") as fh:
-        rows = [r for r in csv.DictReader(fh) if int(r["field_index"]) < n_fields]
+    rows = [r for r in stone_rows(table) if int(r["field_index"]) < n_fields]
     peaks = np.array([float(r[f"peak_force_{signal}_kN"]) * 1e3 for r in rows])
     field = np.array([int(r["field_index"]) for r in rows])
     positive = peaks > 0
@@ -358,10 +359,8 @@ def same_loads(a: dict, b: dict, rtol: float = 1e-9) -> bool:
 
 def tail_sources(table: Path, signal: str, threshold_kN: float) -> dict:
     """How many of a study's peaks above ``threshold_kN`` came from FE."""
-    import csv
-
-    with open(table, newline="", encoding="utf-8") as fh:
-        rows = [r for r in csv.DictReader(fh) if float(r[f"peak_force_{signal}_kN"]) > threshold_kN]
+    col = f"peak_force_{signal}_kN"
+    rows = [r for r in stone_rows(table) if float(r[col]) > threshold_kN]
     return {
         "threshold_kN": threshold_kN,
         "above": len(rows),
@@ -793,13 +792,12 @@ def main(argv=None) -> dict:
             # the subset's statistics must be the study's own: on all of A's fields, A's loads
             # (to rounding: stones.csv holds the peaks in kN)
             mine = subset_design_values(a_table, sa["signal"], n_sur)["design_values"]
+            reproduced = same_loads(mine, sa["design_values"])
             check(
                 "the statistics of a subset of fields (B's fields) as the study computes them: "
                 "on all of A's fields, A's loads",
-                same_loads(mine, sa["design_values"]),
-                "every model's per-impact load within 1e-9"
-                if same_loads(mine, sa["design_values"])
-                else "differ",
+                reproduced,
+                "every model's per-impact load within 1e-9" if reproduced else "differ",
                 "rel. 1e-9",
                 reason="the like-for-like check on B's fields recomputes A's statistics from its "
                 "stones.csv; it must be the study's own computation",

@@ -3,10 +3,10 @@ issue 17 item 7, not a check.
 
 The default's time of the peak falls from 0.0695 ms at 13 m/s to 0.0325 ms at 30 m/s
 (``run.py``'s speed sweep, 50.8 mm); the 149 tests say T_p rises only slightly with v.  The
-study's sensitivity table points at the tensile strength (a weaker ice peaks sooner).  Ice's
-strength rises with the strain rate (in compression as a power of it); the default's
-tensile strength does not.  Here the ball's speed sweep is run again with a tensile
-strength that rises as a power of the ball's nominal strain rate v / D:
+study's sensitivity table points at the tensile strength (a weaker ice peaks sooner at
+60.6 m/s), and the default's does not depend on the rate.  Whether one that did could give
+the trend is tested here: the ball's speed sweep is run again with a tensile strength that
+rises as a power of the ball's nominal strain rate v / D (a hypothesis, not a sourced law):
 
     sigma_t(v) = sigma_0 (v / 60.6 m/s)^m,   sigma_0 the default's (hailfem/data/ice_fracture.json)
 
