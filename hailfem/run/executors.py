@@ -169,7 +169,9 @@ def make_executor(kind: str = "process", workers: int | None = None, scheduler: 
         except BaseException:
             _stop_pool(ex)  # interrupted or failed: stones still running are not waited for
             raise
-        ex.shutdown(wait=True)
+        # every task is done: the workers' exit (0.2 s) overlaps what the caller does next;
+        # the interpreter joins them before it exits
+        ex.shutdown(wait=False)
         return
     try:
         from distributed import Client, LocalCluster

@@ -26,6 +26,7 @@ from hailfem.field.model import Field
 from hailfem.field.stats import summarise_field
 from hailfem.locking import KeyLock
 from hailfem.run.record import StoneRecord, record_from_result
+from hailfem.run.schedule import longest_first
 from hailfem.run.specs import field_stone_specs
 from hailfem.run.store import ResultStore
 from hailfem.run.version import code_version
@@ -67,11 +68,12 @@ def run_stones(
 ) -> tuple[dict[str, StoneRecord], list[str]]:
     """Every distinct key of ``specs`` once: ``(records by key, keys run now)``.
 
-    Missing keys go to ``executor`` (biggest stones first), at most ``capacity`` at a time
-    (default: the executor's workers); each record is stored as it arrives.  A key is run
-    only while this run holds its lock (:meth:`ResultStore.lock`), so runs sharing a store
-    compute each key once: a key another run is computing is skipped for the others, then
-    taken from the store when that run has stored it (its key appended to ``waited``), or
+    Missing keys go to ``executor`` (the most work first, :mod:`hailfem.run.schedule`), at
+    most ``capacity`` at a time (default: the executor's workers); each record is stored as
+    it arrives.  A key is run only while this run holds its lock
+    (:meth:`ResultStore.lock`), so runs sharing a store compute each key once: a key
+    another run is computing is skipped for the others, then taken from the store when that
+    run has stored it (its key appended to ``waited``), or
     run here if that run stopped without it.  ``frames_root`` makes each key's ParaView
     frames land in ``frames_root/KEY`` (keys whose frames are missing are run again).
     """
@@ -137,7 +139,7 @@ def run_stones(
                 bar.update(1)
 
         limit = capacity or executor_capacity(executor)
-        queue = sorted(todo, key=lambda k: -todo[k].g1)  # big ones first
+        queue = longest_first(todo)
         futures: dict = {}
         try:
             while queue or futures:
