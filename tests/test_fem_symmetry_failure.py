@@ -4,10 +4,10 @@ delivers momentum; instabilities stop with a message saying where."""
 import numpy as np
 import pytest
 
-from hailfem.errors import SimulationError
+from hailfem.errors import SimulationError, UsageError
 from hailfem.fem import FIX_X, FIX_Y, Material, SolverSettings, apply_filter, make_body, simulate
 from hailfem.mesh import MeshSpec, mesh_stone
-from hailfem.stone import simulate_stone, stone_spec
+from hailfem.stone import MeshOptions, StoneModel, StoneSpec, simulate_stone, stone_spec
 
 
 @pytest.fixture(scope="module")
@@ -66,6 +66,29 @@ def test_half_and_quarter_models_equal_the_full_model(quarter_sphere, failure):
         assert r.force.max() == pytest.approx(full.force.max(), rel=5e-3)
         assert r.summary.impulse_Ns == pytest.approx(full.summary.impulse_Ns, rel=5e-3)
         assert r.summary.mass_kg == pytest.approx(full.summary.mass_kg, rel=1e-12)
+
+
+def test_auto_runs_breaking_spheres_as_half_models():
+    """The quarter model is exact on its mesh but breaks the ice four-fold symmetrically:
+    ``auto`` runs spheres and upright stones as half models where the ice can break, and as
+    quarter models only without failure; an explicit quarter model stays allowed."""
+
+    def model(failure="crush", symmetry="auto"):
+        return StoneModel(
+            settings=SolverSettings.of(failure=failure), mesh=MeshOptions(symmetry=symmetry)
+        )
+
+    for failure in ("crush", "erode", "fail"):
+        assert StoneSpec(0.02, model=model(failure)).model_symmetry == "half"
+        assert StoneSpec(0.02, 0.005, 0.0, model=model(failure)).model_symmetry == "half"
+    assert StoneSpec(0.02, model=model("none")).model_symmetry == "quarter"
+    assert StoneSpec(0.02, model=model(symmetry="quarter")).model_symmetry == "quarter"
+    # what symmetry requires is unchanged: tilted stones half, friction across the plane full
+    assert StoneSpec(0.02, 0.005, 0.3, model=model("none")).model_symmetry == "half"
+    with pytest.raises(UsageError, match="not exact"):
+        StoneSpec(0.02, 0.005, 0.3, model=model(symmetry="quarter"))
+    oblique = StoneSpec(0.02, 0.005, 0.3, 20.0, 10.0, model=model(), tangential_angle=0.5)
+    assert oblique.model_symmetry == "full"
 
 
 TREATMENTS = {

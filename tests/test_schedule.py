@@ -41,18 +41,20 @@ def test_s0_by_estimate_balances_two_workers_and_by_diameter_does_not():
 
 
 def test_estimate_scales_as_the_model_and_the_run():
-    base = StoneSpec(0.02, 0.0, 0.0, 50.0)
-    w = estimated_tet_steps(base)
-    # quarter model of a sphere; the full model holds four times its tets
-    full = StoneSpec(0.02, 0.0, 0.0, 50.0, model=StoneModel(mesh=MeshOptions(symmetry="full")))
-    assert estimated_tet_steps(full) == pytest.approx(4 * w)
+    def sphere(g1=0.02, speed=50.0, **mesh):
+        return StoneSpec(g1, 0.0, 0.0, speed, model=StoneModel(mesh=MeshOptions(**mesh)))
+
+    w = estimated_tet_steps(sphere(symmetry="quarter"))
+    # the half and the full model hold two and four times the quarter model's tets
+    assert estimated_tet_steps(sphere(symmetry="half")) == pytest.approx(2 * w)
+    assert estimated_tet_steps(sphere(symmetry="full")) == pytest.approx(4 * w)
     # twice the speed: half the run in the same step
-    assert estimated_tet_steps(StoneSpec(0.02, 0.0, 0.0, 100.0)) == pytest.approx(w / 2)
+    assert estimated_tet_steps(sphere(speed=100.0, symmetry="quarter")) == pytest.approx(w / 2)
     # at a fixed k the work does not depend on the size (steps and tets are scale-free)
-    assert estimated_tet_steps(StoneSpec(0.04, 0.0, 0.0, 50.0)) == pytest.approx(w)
+    assert estimated_tet_steps(sphere(g1=0.04, symmetry="quarter")) == pytest.approx(w)
     # a flatter stone: fewer tets in proportion to its minor axis
     flat = StoneSpec(0.02, 0.01, 0.3, 50.0)
     assert estimated_tet_steps(flat) == pytest.approx(2 * w * 0.5)  # half model, minor/2
     # k^4: k^3 tets, k times the steps
-    fine = StoneSpec(0.02, 0.0, 0.0, 50.0, model=StoneModel(mesh=MeshOptions(size_factor=40)))
+    fine = sphere(size_factor=40, symmetry="quarter")
     assert estimated_tet_steps(fine) == pytest.approx(16 * w)

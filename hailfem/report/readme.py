@@ -71,12 +71,14 @@ def _failure_row() -> str:
         f"{t['F_p_exponent_in_v_13_105']:.2f} +- {t['F_p_exponent_in_v_13_105_se']:.2f}; T_p "
         "over 13-105 m/s: "
         + _v("tippmann2013", "trend, default: T_p does not fall steeply with v (13-105 m/s)")
-        + ". Cost: "
+        + ". Cost of the quarter model the Tippmann study runs: "
         + _v("tippmann2013", "cost of the default against the issue-8 default, ball, k = 20")
+        + f" (the default's half model of the ball: {_half_over_quarter_wall(ball):.1f} x the "
+        "quarter model's wall time, [mirror_models](validation/mirror_models/report.md))"
         + f"; S0 end to end {s0['cold_s']:.1f} s against "
         f"{min(s0['issue8_default_cold_runs_s']):.1f} s for the issue-8 default in the same run "
-        "([field_S0_speed](validation/field_S0_speed/)). Mirror against full model at k = 20 "
-        "(different gmsh meshes; exact on the same mesh, tested with `crush`): "
+        "([field_S0_speed](validation/field_S0_speed/)). The quarter model against the full "
+        "model at k = 20 (one gmsh mesh each): "
         + _v(
             "tippmann2013",
             f"default, {ball}: quarter model vs the full model, k = 20, peak_filtered_kN",
@@ -197,31 +199,57 @@ def _pole_row() -> str:
 
 
 def _symmetry_row() -> str:
+    mirror = _results("mirror_models")
     return (
-        "| model | `auto`: quarter for spheres and upright stones, half otherwise; half or full "
-        "with friction | exact by symmetry on the same mesh (`tests/test_fem_symmetry_failure.py`, "
-        "every failure model); gmsh meshes the mirror and the full model differently, and "
-        "at k = 20 they differ on the S0 stone by "
+        "| model | `auto`: the smallest exact by symmetry (half for tilted stones, half or full "
+        "with friction), but half, not quarter, for spheres and upright stones where the ice "
+        "can break; quarter for them without failure | exact by symmetry on the same mesh "
+        "(`tests/test_fem_symmetry_failure.py`, every failure model), but the mirror planes "
+        "let the ice break only symmetrically. The default's model against the full model, "
+        "means over six meshes each: "
+        + "; ".join(_mirror_text(c) for c in mirror["checks"] if _is_mirror(c))
+        + "".join(
+            f"; beyond three standard errors: {c['check'].split(': ')[0].split(',')[0]} "
+            f"{c['check'].split(' peak, ')[0].rsplit(': ', 1)[1]} {c['value']} (**not met**)"
+            for c in mirror["checks"]
+            if "no bias beyond" in c["check"] and not c["passed"]
+        )
+        + "; the quarter model, which it ran before, outside 5 %: "
+        + next(c["value"] for c in mirror["checks"] if c["kind"] == "evidence")
+        + " ([mirror_models](validation/mirror_models/report.md)); on the S0 stone (half "
+        "model), one mesh each: "
         + _v(
             "tippmann2013",
             "default, field stone 12.8 mm, g2 5 mm, tilt 81 deg, 100 m/s (S0 stone 0): half "
             "model vs the full model, k = 20, peak_mean50us_kN",
         )
-        + " ([tippmann2013](validation/tippmann2013/report.md)); in the means over six "
-        "meshes each, mirror against full: "
-        + "; ".join(_mirror_text(c) for c in _results("mesh_scatter")["checks"] if _is_mirror(c))
-        + " ([mesh_scatter](validation/mesh_scatter/report.md)) |"
+        + " ([tippmann2013](validation/tippmann2013/report.md)), "
+        + "; ".join(
+            _mirror_text(c)
+            for c in _results("mesh_scatter")["checks"]
+            if _is_mirror(c, "mirror model against the full model (means") and "S0" in c["check"]
+        )
+        + " over six meshes ([mesh_scatter](validation/mesh_scatter/report.md)) |"
     )
 
 
-def _is_mirror(c: dict) -> bool:
-    return "mirror model against the full model (means" in c["check"]
+def _is_mirror(c: dict, marker: str = "against the full model (means") -> bool:
+    return marker in c["check"]
 
 
 def _mirror_text(c: dict) -> str:
-    """'Tippmann ball 50.8 mm filtered +6.7%' from a mesh_scatter mirror check."""
-    name, label = c["check"].split(" peak, mirror")[0].rsplit(": ", 1)
-    return f"{name.split(':')[0].split(',')[0]} {label} {c['value'].split(' (')[0]}"
+    """'Tippmann ball 50.8 mm filtered +4.2%' from a mirror-against-full check."""
+    name, label = c["check"].split(" peak, ")[0].rsplit(": ", 1)
+    verdict = "" if c["passed"] else " (**not met**)"
+    return f"{name.split(':')[0].split(',')[0]} {label} {c['value'].split(' (')[0]}{verdict}"
+
+
+def _half_over_quarter_wall(sphere: str) -> float:
+    """Wall time per run of the default's half model of ``sphere`` over the quarter model's."""
+    import numpy as np
+
+    models = _results("mirror_models")["spheres"][sphere]["models"]
+    return float(np.mean(models["half"]["wall_s"]) / np.mean(models["quarter"]["wall_s"]))
 
 
 def _filter_row() -> str:

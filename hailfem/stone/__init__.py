@@ -3,13 +3,21 @@
 from hailfem.stone.output import force_csv, plot_stone_force, write_stone_outputs
 from hailfem.stone.placement import stone_body
 from hailfem.stone.simulate import StoneResult, simulate_stone
-from hailfem.stone.spec import MeshOptions, StoneModel, StoneSpec, choose_symmetry, stone_spec
+from hailfem.stone.spec import (
+    MeshOptions,
+    StoneModel,
+    StoneSpec,
+    auto_symmetry,
+    choose_symmetry,
+    stone_spec,
+)
 
 __all__ = [
     "MeshOptions",
     "StoneModel",
     "StoneResult",
     "StoneSpec",
+    "auto_symmetry",
     "choose_symmetry",
     "force_csv",
     "plot_stone_force",

@@ -27,6 +27,7 @@ __all__ = [
     "MeshOptions",
     "StoneModel",
     "StoneSpec",
+    "auto_symmetry",
     "choose_symmetry",
     "oblique_friction_default",
     "stone_spec",
@@ -54,6 +55,28 @@ def choose_symmetry(
     if axisymmetric:
         return "quarter"
     return "half"
+
+
+def auto_symmetry(
+    g1: float,
+    g2: float,
+    tilt: float,
+    tangential: bool,
+    tangential_angle: float = 0.0,
+    breaks: bool = True,
+) -> str:
+    """The model ``--symmetry auto`` runs: :func:`choose_symmetry`, but the half model where
+    that is the quarter model and the ice can break (``breaks``: any failure model but
+    ``none``).
+
+    A mirror model is exact on its own mesh, but it lets the ice break only as symmetrically
+    as its mirror planes allow, and the quarter model's two planes bias the crushed-ice
+    sphere's peak beyond what the mesh scatter explains; the half model's one plane keeps it
+    within issue 17's 5 % of the full model at half its cost (``validation/mirror_models``
+    measures all three on the same stones).
+    """
+    exact = choose_symmetry(g1, g2, tilt, tangential, tangential_angle)
+    return "half" if exact == "quarter" and breaks else exact
 
 
 def oblique_friction_default() -> float:
@@ -96,8 +119,9 @@ class MeshOptions:
         "auto",
         choices=("auto", "full", "half", "quarter"),
         cli="--symmetry",
-        help="model: auto = quarter for spheres and upright stones, half otherwise, exact by "
-        "symmetry",
+        help="model: auto = the smallest exact by symmetry (quarter for spheres and upright "
+        "stones, half otherwise, full for friction across the mirror plane), but half, not "
+        "quarter, where the ice can break",
     )
 
     def __post_init__(self) -> None:
@@ -239,8 +263,13 @@ class StoneSpec:
         sym = self.model.mesh.symmetry
         if sym != "auto":
             return sym
-        return choose_symmetry(
-            self.g1, self.g2, self.tilt, self.uses_tangential, self.effective_tangential_angle
+        return auto_symmetry(
+            self.g1,
+            self.g2,
+            self.tilt,
+            self.uses_tangential,
+            self.effective_tangential_angle,
+            breaks=self.settings.model_name("failure") != "none",
         )
 
     def mesh_spec(self) -> MeshSpec:
