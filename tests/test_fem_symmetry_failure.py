@@ -82,6 +82,7 @@ def test_auto_runs_breaking_spheres_as_half_models():
         assert StoneSpec(0.02, model=model(failure)).model_symmetry == "half"
         assert StoneSpec(0.02, 0.005, 0.0, model=model(failure)).model_symmetry == "half"
     assert StoneSpec(0.02, model=model("none")).model_symmetry == "quarter"
+    assert StoneSpec(0.02, 0.005, 0.0, model=model("none")).model_symmetry == "quarter"
     assert StoneSpec(0.02, model=model(symmetry="quarter")).model_symmetry == "quarter"
     # what symmetry requires is unchanged: tilted stones half, friction across the plane full
     assert StoneSpec(0.02, 0.005, 0.3, model=model("none")).model_symmetry == "half"

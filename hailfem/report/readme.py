@@ -81,7 +81,8 @@ def _failure_row() -> str:
         "model at k = 20 (one gmsh mesh each): "
         + _v(
             "tippmann2013",
-            f"default, {ball}: quarter model vs the full model, k = 20, peak_filtered_kN",
+            f"{ball}: explicit quarter model (auto: half) vs the full model, k = 20, "
+            "peak_filtered_kN",
         )
         + ". No measured force curve is bundled: report the bounds (`--failure erode "
         "--failure-delay 0`, `--failure none`) where it matters "
@@ -215,7 +216,11 @@ def _symmetry_row() -> str:
             if "no bias beyond" in c["check"] and not c["passed"]
         )
         + "; the quarter model, which it ran before, outside 5 %: "
-        + next(c["value"] for c in mirror["checks"] if c["kind"] == "evidence")
+        + next(
+            c["value"] + ("" if c["passed"] else " (**not met**: the check tells nothing apart)")
+            for c in mirror["checks"]
+            if c["kind"] == "evidence"
+        )
         + " ([mirror_models](validation/mirror_models/report.md)); on the S0 stone (half "
         "model), one mesh each: "
         + _v(

@@ -25,8 +25,9 @@ STEP_PER_ELEMENT_SIZE_S_PER_M = 4.45e-5
 
 
 def estimated_tet_steps(spec: StoneSpec) -> float:
-    """Tets times steps of ``spec``'s run to its time limit: an upper bound of its work (its
-    element-cycles count only the elements still in the mesh, and a run may end earlier).
+    """Tets times steps of ``spec``'s run to its time limit, estimated: a measure of its work
+    for ordering (its element-cycles count only the elements still in the mesh, a run may
+    end earlier, and a refined pole adds tets the estimate leaves out).
 
     tets ~ 2.6 (model fraction) (minor / g1) k^3; steps ~ (end-time factor) (g1 / v_n) / dt
     with dt ~ 4.45e-5 s/m (g1 / k) (pole size ratio): the time step scales with the smallest

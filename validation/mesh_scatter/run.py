@@ -16,8 +16,9 @@ Each stone runs on six different meshes, the first six d of 0, +-0.2 %, +-0.4 %,
   oblique with friction) at the default k = 20; the target is issue 17's 5 % for one run,
   so two standard deviations of the scatter must lie within it;
 * three of them (the Tippmann ball, the 12 mm sphere, S0's stone 0), which the default runs
-  as quarter or half models, also as the full model on six meshes of its own: issue 17's
-  mirror against full within 5 %, in the means over meshes;
+  as half models (the spheres as quarter models before issue 17 item 5; all three models of
+  the spheres are compared in ``validation/mirror_models``), also as the full model on six
+  meshes of its own: issue 17's mirror against full within 5 %, in the means over meshes;
 * the Tippmann ball and the 12 mm sphere without failure (``--failure none``): the control,
   which must stay within 1 % (what moves beyond that is fracture, not the perturbation);
 * five stones of the real storm (Heymsfield 2020 fall speeds, 15 m/s wind, panel tilted

@@ -7,8 +7,10 @@ checked is what holds without one:
 * mesh convergence, k = 10, 20, 30, 40 (element size g1/k), of the filtered peak, the 50 us
   window-mean peak, the time of the peak, I/mv and the wall time, for every treatment on
   the Tippmann ball (quarter model) and two field stones; the default must change <= 5 %
-  from k = 30 to 40 on the ball and from k = 20 to 30 on the stones, and its mirror models
-  must agree with the full model within 5 % at k = 20;
+  from k = 30 to 40 on the ball and from k = 20 to 30 on the stones, and the mirror models
+  run here must agree with the full model within 5 % at k = 20 (one mesh each; the ball's
+  quarter model is this study's explicit choice: ``auto`` runs breaking spheres as half
+  models, ``validation/mirror_models``);
 * the trends of the 149 ice-ball tests (SPEC section 6): peak force rising strongly with
   diameter (31.8-50.8 mm at 60.6 m/s) and speed (30-105 m/s at 50.8 mm), the time of the
   peak short and rising only slightly, impulse / momentum in 0.8-1.12 for shattering ice;
@@ -708,14 +710,32 @@ FIELD_STONE_REASON = (
 
 def mirror_check(check: Check, case: str, q: str, mirror: float, whole: float) -> None:
     ch = mirror / whole - 1
+    symmetry = CASES[case]["symmetry"]
+    spec_of = spec(CASES[case], 20, {}, symmetry="auto")
+    if symmetry == spec_of.model_symmetry:  # the model the default runs for this stone
+        name = f"default, {case}: {symmetry} model vs the full model, k = 20, {q}"
+        scope, why = "default", "the default must keep within its 5 %"
+    else:
+        # the quarter model of a sphere, which auto ran before issue 17 item 5: it now
+        # concerns explicit `--symmetry quarter` runs only
+        name = (
+            f"{case}: explicit {symmetry} model (auto: {spec_of.model_symmetry}) vs the full "
+            f"model, k = 20, {q}"
+        )
+        scope = {"symmetry": symmetry}
+        why = (
+            "an explicit mirror model must keep within the default's 5 %; the default's own "
+            "model is held to it in validation/mirror_models"
+        )
     check(
-        f"default, {case}: {CASES[case]['symmetry']} model vs the full model, k = 20, {q}",
+        name,
         abs(ch) <= 0.05,
         f"{mirror:.3f} vs {whole:.3f} kN ({ch:+.1%})",
         "within 5 %",
         reason="the mirror model is exact by symmetry on the same mesh; gmsh meshes the two "
-        "differently, so they may differ by a discretisation error, which the default must "
-        "keep within its 5 %",
+        "differently, and the mirror planes allow only symmetric fracture, so they may differ, "
+        f"which {why}",
+        scope=scope,
     )
 
 
