@@ -60,7 +60,9 @@ def _failure_row() -> str:
         f"{f.crack_speed_m_per_s:g} m/s, crushed friction angle {f.friction_angle_deg:g} deg, "
         f"dispersal at {f.dispersed_dilation:g} x the failed volume "
         "(`hailfem/data/ice_fracture.json`, literature ranges there) | damage over a crack's "
-        "travel time, a physical length scale. Tippmann ball, k = 30 -> 40: filtered peak "
+        "travel time, a physical length scale. Quarter models of the spheres, as tippmann2013 "
+        "runs them (the default's half models: [field_convergence]"
+        "(validation/field_convergence/report.md)): Tippmann ball, k = 30 -> 40: filtered peak "
         + _v("tippmann2013", "default converges, ball: peak_filtered_kN k 30 -> 40")
         + ", 50 us mean "
         + _v("tippmann2013", "default converges, ball: peak_mean50us_kN k 30 -> 40")
