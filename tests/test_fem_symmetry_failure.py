@@ -151,10 +151,14 @@ def test_erosion_erodes_and_crushing_crushes(tippmann_runs):
 
 
 def test_unstable_step_stops_with_a_message_saying_where():
+    # the element step (smallest altitude over the wave speed) is conservative, so whether
+    # 1.9 times it diverges depends on the mesh: this quarter sphere's does (its half and
+    # full meshes ring stably, within 2 % of energy)
     spec = stone_spec(
         g1=0.01,
         speed=50.0,
         size_factor=6,
+        symmetry="quarter",
         material=Material.preset().elastic(),
         settings=SolverSettings.of(safety_factor=1.9, force_filter="raw"),
     )
