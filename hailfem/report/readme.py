@@ -60,9 +60,7 @@ def _failure_row() -> str:
         f"{f.crack_speed_m_per_s:g} m/s, crushed friction angle {f.friction_angle_deg:g} deg, "
         f"dispersal at {f.dispersed_dilation:g} x the failed volume "
         "(`hailfem/data/ice_fracture.json`, literature ranges there) | damage over a crack's "
-        "travel time, a physical length scale. Quarter models of the spheres, as tippmann2013 "
-        "runs them (the default's half models: [field_convergence]"
-        "(validation/field_convergence/report.md)): Tippmann ball, k = 30 -> 40: filtered peak "
+        "travel time, a physical length scale. Tippmann ball, k = 30 -> 40: filtered peak "
         + _v("tippmann2013", "default converges, ball: peak_filtered_kN k 30 -> 40")
         + ", 50 us mean "
         + _v("tippmann2013", "default converges, ball: peak_mean50us_kN k 30 -> 40")
@@ -73,18 +71,18 @@ def _failure_row() -> str:
         f"{t['F_p_exponent_in_v_13_105']:.2f} +- {t['F_p_exponent_in_v_13_105_se']:.2f}; T_p "
         "over 13-105 m/s: "
         + _v("tippmann2013", "trend, default: T_p does not fall steeply with v (13-105 m/s)")
-        + ". Cost of the quarter model the Tippmann study runs: "
+        + ". Cost: "
         + _v("tippmann2013", "cost of the default against the issue-8 default, ball, k = 20")
-        + f" (the default's half model of the ball: {_half_over_quarter_wall(ball):.1f} x the "
-        "quarter model's wall time, [mirror_models](validation/mirror_models/report.md))"
+        + " (both on the half model; the quarter model, on which adc9e0f ran its default, takes "
+        f"1/{_half_over_quarter_wall(ball):.1f} of its wall time: "
+        "[mirror_models](validation/mirror_models/report.md))"
         + f"; S0 end to end {s0['cold_s']:.1f} s against "
         f"{min(s0['issue8_default_cold_runs_s']):.1f} s for the issue-8 default in the same run "
-        "([field_S0_speed](validation/field_S0_speed/)). The quarter model against the full "
+        "([field_S0_speed](validation/field_S0_speed/)). The half model against the full "
         "model at k = 20 (one gmsh mesh each): "
         + _v(
             "tippmann2013",
-            f"{ball}: explicit quarter model (auto: half) vs the full model, k = 20, "
-            "peak_filtered_kN",
+            f"default, {ball}: half model vs the full model, k = 20, peak_filtered_kN",
         )
         + ". No measured force curve is bundled: report the bounds (`--failure erode "
         "--failure-delay 0`, `--failure none`) where it matters "

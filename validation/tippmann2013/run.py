@@ -6,11 +6,11 @@ checked is what holds without one:
 
 * mesh convergence, k = 10, 20, 30, 40 (element size g1/k), of the filtered peak, the 50 us
   window-mean peak, the time of the peak, I/mv and the wall time, for every treatment on
-  the Tippmann ball (quarter model) and two field stones; the default must change <= 5 %
+  the Tippmann ball (half model) and two field stones; the default must change <= 5 %
   from k = 30 to 40 on the ball and from k = 20 to 30 on the stones, and the mirror models
-  run here must agree with the full model within 5 % at k = 20 (one mesh each; the ball's
-  quarter model is this study's explicit choice: ``auto`` runs breaking spheres as half
-  models, ``validation/mirror_models``);
+  run here must agree with the full model within 5 % at k = 20 (one mesh each; the spheres
+  run as the half models ``auto`` chooses for breaking spheres, ``validation/mirror_models``
+  compares them with quarter and full models over six meshes);
 * the trends of the 149 ice-ball tests (SPEC section 6): peak force rising strongly with
   diameter (31.8-50.8 mm at 60.6 m/s) and speed (30-105 m/s at 50.8 mm), the time of the
   peak short and rising only slightly, impulse / momentum in 0.8-1.12 for shattering ice;
@@ -65,8 +65,10 @@ SHATTERING = (
 )
 
 CASES = {
-    "Tippmann ball 50.8 mm, 60.6 m/s": {"g1": 0.0508, "speed": 60.6, "symmetry": "quarter"},
-    "field sphere 12 mm, 100 m/s": {"g1": 0.012, "speed": 100.0, "symmetry": "quarter"},
+    # the model auto runs for each (breaking spheres: half, validation/mirror_models), stated
+    # so that the study's record names the model it holds
+    "Tippmann ball 50.8 mm, 60.6 m/s": {"g1": 0.0508, "speed": 60.6, "symmetry": "half"},
+    "field sphere 12 mm, 100 m/s": {"g1": 0.012, "speed": 100.0, "symmetry": "half"},
     "field stone 12.8 mm, g2 5 mm, tilt 81 deg, 100 m/s (S0 stone 0)": {
         "g1": 0.0128,
         "g2": 0.005,
@@ -941,7 +943,7 @@ def tp_diagnosis(trends: dict) -> str:
         for i, x in enumerate(SPEEDS)
     ]
     return (
-        "\n## The time of the peak, diagnosed (v sweep, k = 20, quarter)\n\n"
+        "\n## The time of the peak, diagnosed (v sweep, k = 20, half model)\n\n"
         "A crest is a local maximum of the filtered force (butter4-50kHz). Those within "
         f"{band:.1%} of the peak (two standard deviations of the ball's filtered peak over "
         f"{meshes} meshes at 60.6 m/s, validation/mesh_scatter; used at every speed) could be the "
@@ -1034,7 +1036,7 @@ def report(res: dict, check: Check) -> str:
                 rows,
             )
         )
-    out.append("\n## Trends (k = 20, quarter model; SPEC section 6)\n\n")
+    out.append("\n## Trends (k = 20, half model; SPEC section 6)\n\n")
     out.append(
         markdown_table(
             [
@@ -1064,7 +1066,7 @@ def report(res: dict, check: Check) -> str:
         )
     )
     out.append(tp_diagnosis(res["trends"]))
-    out.append("\n## Sensitivity of the default (ball, k = 20, quarter)\n\n")
+    out.append("\n## Sensitivity of the default (ball, k = 20, half model)\n\n")
     out.append(
         markdown_table(
             ["variant", "filtered peak kN", "50 us-mean peak kN", "T_p ms", "I/mv", "wall s"],

@@ -13,7 +13,7 @@ rises as a power of the ball's nominal strain rate v / D (a hypothesis, not a so
 so the Tippmann case itself (60.6 m/s) is the default's, for m in ``EXPONENTS``.  For each
 m: T_p at every speed and its steepest fall (the trend allows 0.8), the smallest crest band
 within which a consistent choice exists (``run.smallest_consistent_band``), the peak
-force's exponent in v and I/mv.  Same meshes (k = 20, quarter model), same result store as
+force's exponent in v and I/mv.  Same meshes (k = 20, run.py's half model), same result store as
 ``run.py``: the m = 0 runs are the default's.
 
     python validation/tippmann2013/tensile_rate.py [--workers 2]
@@ -141,7 +141,8 @@ def main(argv=None) -> dict:
     (HERE / "tensile_rate.md").write_text(
         "# T_p against a rate-dependent tensile strength (diagnosis, not a check)\n\n"
         f"{results['law']}; the 50.8 mm ball at {', '.join(f'{v:g}' for v in run.SPEEDS)} "
-        f"m/s, k = {K}, quarter model. `{results['command']}` ({wall:.0f} s).\n\n"
+        f"m/s, k = {K}, {run.CASES[run.BALL]['symmetry']} model. `{results['command']}` "
+        f"({wall:.0f} s).\n\n"
         + markdown_table(
             [
                 "m",
