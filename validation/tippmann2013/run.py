@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 from functools import cache
 from pathlib import Path
@@ -863,12 +864,14 @@ def evaluate(res: dict, check: Check) -> dict:
                 io = m["impulse_over_momentum"]
                 band = (BAND["low"], BAND["high"]) if t in SHATTERING else (1.0, 2.0)
                 what = "shattering band" if t in SHATTERING else "elastic-rebound band"
-                # the band tells models apart only where a bound leaves it on the same run
+                # the band tells models apart only where a bound leaves it on the same run; a
+                # bound the solver stopped (NaN) did not run, so it leaves nothing
                 bounds_out = [
                     b
                     for b, bt in BOUNDS.items()
                     if bt in by_t
                     and k in by_t[bt]
+                    and math.isfinite(by_t[bt][k]["impulse_over_momentum"])
                     and not BAND["low"] <= by_t[bt][k]["impulse_over_momentum"] <= BAND["high"]
                 ]
                 check(
