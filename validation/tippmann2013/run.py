@@ -714,22 +714,10 @@ FIELD_STONE_REASON = (
 def mirror_check(check: Check, case: str, q: str, mirror: float, whole: float) -> None:
     ch = mirror / whole - 1
     symmetry = CASES[case]["symmetry"]
-    spec_of = spec(CASES[case], 20, {}, symmetry="auto")
-    if symmetry == spec_of.model_symmetry:  # the model the default runs for this stone
-        name = f"default, {case}: {symmetry} model vs the full model, k = 20, {q}"
-        scope, why = "default", "the default must keep within its 5 %"
-    else:
-        # the quarter model of a sphere, which auto ran before issue 17 item 5: it now
-        # concerns explicit `--symmetry quarter` runs only
-        name = (
-            f"{case}: explicit {symmetry} model (auto: {spec_of.model_symmetry}) vs the full "
-            f"model, k = 20, {q}"
-        )
-        scope = {"symmetry": symmetry}
-        why = (
-            "an explicit mirror model must keep within the default's 5 %; the default's own "
-            "model is held to it in validation/mirror_models"
-        )
+    auto = spec(CASES[case], 20, {}, symmetry="auto").model_symmetry
+    if symmetry != auto:  # the study holds the default's model, or it says nothing of it
+        raise ValueError(f"CASES runs {case} as the {symmetry} model, auto as the {auto} one")
+    name = f"default, {case}: {symmetry} model vs the full model, k = 20, {q}"
     check(
         name,
         abs(ch) <= 0.05,
@@ -737,8 +725,7 @@ def mirror_check(check: Check, case: str, q: str, mirror: float, whole: float) -
         "within 5 %",
         reason="the mirror model is exact by symmetry on the same mesh; gmsh meshes the two "
         "differently, and the mirror planes allow only symmetric fracture, so they may differ, "
-        f"which {why}",
-        scope=scope,
+        "which the default must keep within its 5 %",
     )
 
 
