@@ -2,10 +2,12 @@
 
 A field's stones run side by side, one per worker, and the run ends with the last one to
 finish.  Handed out largest first (Graham's longest-processing-time rule), the makespan is
-within 4/3 of the best possible; what "largest" means is the stone's compiled-loop work,
-its tets times steps, not its diameter: on the paper's S0 field the 8.8 mm stone (nearly
-round, 9066 tets) costs as much as the 15.5 mm one and twice the 12.8 mm stone that is
-flatter, and ordered by diameter the two cores finished 2.6 s apart on an 8.6 s run.
+within 4/3 of the best possible when the work is known; here it is estimated, so the order
+is as good as the estimate (``tests/test_schedule.py``: S0 within 1.10 of the lower bound
+on two workers, where ordering by diameter is not).  What "largest" means is the stone's
+compiled-loop work, its tets times steps, not its diameter: on the paper's S0 field the
+8.8 mm stone (nearly round, 9066 tets) costs as much as the 15.5 mm one and twice the
+12.8 mm stone that is flatter.
 """
 
 from __future__ import annotations
