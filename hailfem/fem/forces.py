@@ -72,10 +72,10 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
     the mesh, an error code of :mod:`layout` and the element it names.
     """
     x, v, f = nodes.x, nodes.v, nodes.f
-    conn, vol0, s, sm = elements.conn, elements.vol0, elements.s, elements.sm
+    conn, vol0, rho0, s, sm = elements.conn, elements.vol0, elements.rho0, elements.s, elements.sm
     status, active = elements.status, elements.active
     n_active = elements.n_active[0]
-    rho0, m_dil, inv4g = solid.density, solid.m_dil, solid.inv4g
+    m_dil, inv4g = solid.m_dil, solid.inv4g
     dt_distorted, dt_collapsed = control.dt_distorted, control.dt_collapsed
     erodes = may_erode(phys.failure)
     d_eroded = 0.0
@@ -264,7 +264,7 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
                 if deps > 0.0:
                     dpl = vol_mid * y_mean * deps
 
-        rho_e = rho0 / jac_e
+        rho_e = rho0[e] / jac_e
         modulus = m_dil if st == L.ACTIVE else failed_wave_modulus(phys.failure, solid)
         c_wave = math.sqrt(modulus / rho_e)
         length = 1.0 / max_gradient_norm(g)

@@ -57,8 +57,27 @@ class TimeStepOptions:
         cli="--distortion-erosion",
         help="an element whose stable step falls below this fraction of the mesh's initial "
         "step (or that inverts) leaves the mesh as particles, with failure models that erode; "
-        "the flattest elements of the crushed pile otherwise set the step "
-        "(validation/tippmann2013: the peaks do not change from 0.2 to 0.8)",
+        "the flattest elements of the crushed pile otherwise set the step. The run's step sits "
+        "at this floor: a lower one costs steps and keeps more of the pile, which carries "
+        "load on fast flat stones (validation/time_step: their 50 us-mean peaks rise until "
+        "0.3)",
+    )
+    mass_scaled_step: float = option(
+        1.0,
+        low=1.0,
+        high=3.0,
+        cli="--mass-scaled-step",
+        help="raise the mesh's initial stable step to this multiple of its smallest element's "
+        "by adding mass to the elements below it (element mass scaling; the added mass is in "
+        "every summary); the distortion floor, a fraction of that step, rises with it; 1: off",
+    )
+    max_added_mass: float = option(
+        0.01,
+        low=0.0,
+        high=0.05,
+        cli="--max-added-mass",
+        help="largest mass that --mass-scaled-step may add, as a fraction of the stone's; a "
+        "step that needs more stops with an error",
     )
     min_step_ratio: float = option(
         0.01,

@@ -13,12 +13,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hailfem.errors import UsageError
 from hailfem.fem import layout as L
 from hailfem.fem.body import Body
+from hailfem.fem.mass_scaling import added_node_mass, element_steps, scaled_densities
 from hailfem.fem.material import Material
 from hailfem.fem.models import PackContext
 from hailfem.fem.settings import MODEL_SLOTS, SolverSettings
-from hailfem.mesh.quality import tet_min_altitudes
 
 __all__ = [
     "Nodes",
@@ -43,9 +44,12 @@ the nodes the loop still moves, ``awake[:n_awake[0]]`` (N,) uint32, and the time
 particle left it (N,) s (-1: never): from then on nothing acts on it and it drifts at its
 velocity (:meth:`SolverState.sync_positions` brings ``x`` up to date)."""
 
-Elements = namedtuple("Elements", ["conn", "vol0", "s", "sm", "status", "active", "n_active"])
+Elements = namedtuple(
+    "Elements", ["conn", "vol0", "rho0", "s", "sm", "status", "active", "n_active"]
+)
 Elements.__doc__ = """Element arrays (E elements): connectivity (E, 4) uint32, reference
-volume (E,) m^3, deviatoric Cauchy stress (E, 6) and mean stress (E,) Pa, status (E,) int8
+volume (E,) m^3, reference density (E,) kg/m^3 (the body's, above it where mass scaling
+added mass), deviatoric Cauchy stress (E, 6) and mean stress (E,) Pa, status (E,) int8
 (:mod:`layout`), live elements ``active[:n_active[0]]`` (E,) uint32 with the count in
 ``n_active`` (1,) int64."""
 
@@ -71,11 +75,7 @@ KERNEL_ARGS = ("nodes", "elements", "solid", "control", "physics", "book")
 def reference_time_step(body: Body, material: Material, linear_viscosity: float = 0.0) -> float:
     """Stable step of the undeformed mesh (s): smallest altitude over the dilatational wave
     speed, reduced for the linear bulk viscosity as in the element loop."""
-    alt = tet_min_altitudes(body.points, body.tets)
-    rho = body.density
-    c = np.sqrt((material.bulk_modulus + 4 * material.shear_modulus / 3) / rho)
-    q = linear_viscosity * c
-    return float(alt.min() / (q + np.sqrt(q * q + c * c)))
+    return float(element_steps(body, material, linear_viscosity).min())
 
 
 @dataclass
@@ -88,6 +88,7 @@ class SolverState:
     control: Control
     physics: Physics
     book: Book
+    added_mass_kg: float = 0.0  # by mass scaling, in the model (not the whole stone)
 
     def kernel_args(self) -> tuple:
         """Arguments of :func:`hailfem.fem.loop.advance` before ``t_stop``."""
@@ -194,13 +195,27 @@ def build_state(
     for bit, axis in ((1, 0), (2, 1), (4, 2)):
         v[(body.fix & bit) != 0, axis] = 0.0
 
-    dt_ref = reference_time_step(body, material, settings.viscosity.linear)
+    ts = settings.time_step
+    steps = element_steps(body, material, settings.viscosity.linear)
+    densities = scaled_densities(steps, body.density, ts.mass_scaled_step)
+    node_mass = body.node_mass.copy()
+    added = 0.0
+    if ts.mass_scaled_step > 1.0:
+        extra = added_node_mass(body, densities)
+        added = float(extra.sum())
+        if added > ts.max_added_mass * body.mass:
+            raise UsageError(
+                f"mass_scaled_step {ts.mass_scaled_step:g} adds {added / body.mass:.3%} of the "
+                f"stone's mass, above max_added_mass {ts.max_added_mass:.3%}: lower the step "
+                "ratio or raise the limit (at most 5 %)"
+            )
+        node_mass += extra
+    dt_ref = ts.mass_scaled_step * float(steps.min())
     ctx = PackContext(material=material, body=body, dt_ref=dt_ref)
     options = {name: getattr(settings, name) for name in MODEL_SLOTS}
     options["failure"] = _resolve_failure(settings, material)
     physics = Physics(**{k: model_of(o).pack(o, ctx) for k, o in options.items()})
 
-    ts = settings.time_step
     control = Control(
         float(ts.safety_factor),
         dt_ref,
@@ -222,7 +237,7 @@ def build_state(
     clock[L.DT_NEW] = ts.safety_factor / np.sqrt(inv2)
     clock[L.DT_SMALLEST] = clock[L.DT_LARGEST] = clock[L.DT_NEW]
     energy = np.zeros(L.N_ENERGY)
-    energy[L.E_KINETIC] = 0.5 * float(np.sum(body.node_mass[:, None] * v * v))
+    energy[L.E_KINETIC] = 0.5 * float(np.sum(node_mass[:, None] * v * v))
     energy[L.E_INITIAL] = energy[L.E_KINETIC]
     energy[L.E_KINETIC_HALF] = energy[L.E_KINETIC]  # a(0) = 0: v(1/2) = v(0)
     return SolverState(
@@ -231,7 +246,7 @@ def build_state(
             v,
             np.zeros((n, 3)),
             np.zeros((n, 3)),
-            body.node_mass.copy(),
+            node_mass,
             body.fix.copy(),
             np.bincount(body.tets.ravel(), minlength=n).astype(np.int32),
             np.arange(n, dtype=np.uint32),
@@ -243,6 +258,7 @@ def build_state(
             # scatter of the element loop (measured: 7 % of it)
             body.tets.astype(np.uint32),
             body.element_volume.copy(),
+            densities,
             np.zeros((e, 6)),
             np.zeros(e),
             np.zeros(e, dtype=np.int8),
@@ -259,4 +275,5 @@ def build_state(
             np.empty(buffer),
             np.empty((buffer, 4)),
         ),
+        added_mass_kg=added,
     )

@@ -59,6 +59,8 @@ class ImpactSummary:
     tangential_impulse_Ns: tuple[float, float] = (0.0, 0.0)
     peak_tangential_force_kN: float = 0.0
     target: dict = field(default_factory=dict)  # a moving target's numbers (contact model)
+    # mass scaling's added mass as a fraction of mass_kg (momentum_Ns is without it)
+    added_mass_fraction: float = 0.0
 
     @property
     def eroded_fraction(self) -> float:

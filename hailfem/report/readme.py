@@ -183,6 +183,48 @@ def _safety_row() -> str:
     )
 
 
+def _floor_row() -> str:
+    from hailfem.fem.settings import SolverSettings
+
+    res = _results("time_step")
+    peaks = {"filtered": "peak_filtered_kN", "50 us mean": "peak_mean50us_kN"}
+    errors = {
+        label: {
+            n: row["against_converged"]["default"][key]["mean"] for n, row in res["classes"].items()
+        }
+        for label, key in peaks.items()
+    }
+    own = [c for c in res["checks"] if c["kind"] == "target" and c["scope"] == "default"]
+    misses = [c for c in own if not c["passed"]]
+    miss_text = (
+        f" (**not met** on {len(misses)} of {len(own)} class peaks: <= 5 %)"
+        if misses
+        else " (met: <= 5 % on every class)"
+    )
+    spans = []
+    for label, by_class in errors.items():
+        worst = max(by_class, key=lambda n: abs(by_class[n]))
+        spans.append(
+            f"{label} {_pct(min(by_class.values()))} to {_pct(max(by_class.values()))} (largest: "
+            f"{worst.split(':')[0]})"
+        )
+    v = res["verdicts"]
+    floor = SolverSettings().time_step.distortion_erosion
+    return (
+        f"| distortion floor | {floor:g} of the initial step | the run's step sits at it: "
+        f"0.9 costs {v['distortion limit 0.9']['element_cycles_ratio_mean']:.2f} x the "
+        f"element-cycles, 0.3 {v['distortion limit 0.3']['element_cycles_ratio_mean']:.2f} x, "
+        f"0.2 {v['distortion limit 0.2']['element_cycles_ratio_mean']:.2f} x (means over nine "
+        "classes at k = 20). The default against the converged floor (0.2), paired over six "
+        "meshes: " + "; ".join(spans) + miss_text + ". Mass scaling of the slivers that set the "
+        "initial step (`--mass-scaled-step`, at most 1 % added mass) raises the floor with it: "
+        f"1.5 costs {v['mass-scaled step 1.5']['element_cycles_ratio_mean']:.2f} x and moves "
+        f"{len(v['mass-scaled step 1.5']['moves'])} class peaks beyond their scatter; with the "
+        f"floor held it moves {len(v['mass-scaled step 1.5, floor held']['moves'])} and saves "
+        "nothing ([time_step](validation/time_step/report.md)) |"
+    )
+
+
 def _pole_row() -> str:
     ratios = []
     for case in ("tippmann", "field stone"):
@@ -278,6 +320,7 @@ def _defaults() -> str:
             _mesh_row(),
             _symmetry_row(),
             _safety_row(),
+            _floor_row(),
             _pole_row(),
             _filter_row(),
         ]

@@ -1,0 +1,335 @@
+"""Steps the physics needs: the distortion floor that sets the step, and what moving it
+costs the peaks (issue 17 item 1).
+
+The crushed-ice default runs at the step of its worst element for the whole impact: the
+step starts at the mesh's smallest altitude (a gmsh sliver, 0.29-0.32 g1/k against a
+median of 0.74-0.80) and then sits at the distortion floor (``--distortion-erosion``, 0.7 of
+that start), where the flattest elements of the crushed pile leave as particles.  So the
+floor is what a larger step would have to move, and the floor is a numerical limit, not
+ice physics: the default's peaks must not depend on it.
+
+Candidates, each on every class of ``validation/field_convergence`` at k = 20 on six
+different meshes (``validation/mesh_scatter``'s k (1 + d)):
+
+* the floor alone at 0.2, 0.3, 0.5 and 0.9 of the initial step (0.2 is the converged
+  reference the default is held to; 0.3 against it shows that it is converged);
+* element mass scaling (``--mass-scaled-step R``): the elements whose step is below R times
+  the smallest get the density that puts them at R times it (added mass in every summary,
+  at most 1 % of the stone), so the floor, a fraction of the initial step, rises with it;
+  and the same mass with the floor held where the default has it.
+
+Every comparison is paired, mesh by mesh, in the filtered and the 50 us-mean peak, so that
+the mesh scatter of the crushed pile (a few per cent per run) is not read as an effect.
+Cost: element-cycles and the solver's own time against the default's on the same mesh.
+
+Checks: the default against the converged floor within issue 17's 5 % (targets); the 0.3
+floor on the 0.2 floor's plateau (the reference is converged); the raised steps (floor 0.9,
+mass-scaled step 1.5) must move a peak, else the paired comparison could not tell a floor
+change apart (evidence).
+
+    python validation/time_step/run.py [--workers N] [--classes NAME ...] [--recheck]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from hailfem.validation import Check, finish, markdown_table, recheck, script_main, study_module
+
+HERE = Path(__file__).resolve().parent
+
+K = 20.0
+N_MESHES = 6
+CANDIDATES = {
+    "default": {},
+    # the reference the default is held to: the converged end of the floor (0.3 against it
+    # is checked; a lower floor costs more steps still)
+    "distortion limit 0.2": {"distortion_erosion": 0.2},
+    "distortion limit 0.3": {"distortion_erosion": 0.3},
+    "distortion limit 0.5": {"distortion_erosion": 0.5},
+    "distortion limit 0.9": {"distortion_erosion": 0.9},
+    "mass-scaled step 1.25": {"mass_scaled_step": 1.25},
+    "mass-scaled step 1.5": {"mass_scaled_step": 1.5},
+    # the same added mass with the distortion floor held where the default has it (0.7 of
+    # the unscaled step): what the mass alone does to the peaks and the step
+    "mass-scaled step 1.5, floor held": {"mass_scaled_step": 1.5, "distortion_erosion": 0.7 / 1.5},
+}
+PEAKS = {"filtered": "peak_filtered_kN", "50 us mean": "peak_mean50us_kN"}
+N_SE = 3.0  # a paired difference within three standard errors is not told from scatter
+# differences under 1 % are below what the 1 % bound on added mass allows and far inside
+# issue 17's 5 %: a paired mean that small is not an effect worth a step
+SMALLEST_EFFECT = 0.01
+ACCURACY = 0.05  # issue 17: the default within 5 % for every class
+CONVERGED = "distortion limit 0.2"
+PLATEAU_PROBE = "distortion limit 0.3"
+EVIDENCE = ("distortion limit 0.9", "mass-scaled step 1.5")
+
+
+def paired(values: list[float], reference: list[float]) -> dict:
+    """Mean of ``values / reference - 1`` over meshes, its standard error, and each."""
+    r = np.asarray(values, dtype=float) / np.asarray(reference, dtype=float) - 1.0
+    return {
+        "each": r.tolist(),
+        "mean": float(r.mean()),
+        "se": float(r.std(ddof=1) / np.sqrt(r.size)) if r.size > 1 else float("nan"),
+    }
+
+
+def compare(runs: dict) -> dict:
+    """Per candidate: the paired peak differences against the default and its cost."""
+    base = runs["default"]
+    out = {}
+    for cand, ms in runs.items():
+        row = {key: paired([m[key] for m in ms], [b[key] for b in base]) for key in PEAKS.values()}
+        row["element_cycles_ratio"] = paired(
+            [m["element_cycles"] for m in ms], [b["element_cycles"] for b in base]
+        )
+        row["solver_time_ratio"] = paired(
+            [m["solver_s"] for m in ms], [b["solver_s"] for b in base]
+        )
+        row["steps"] = [m["steps"] for m in ms]
+        row["added_mass_fraction_max"] = max(m["added_mass_fraction"] for m in ms)
+        row["impulse_over_momentum"] = [m["impulse_over_momentum"] for m in ms]
+        row["max_energy_balance_error"] = max(m["max_energy_balance_error"] for m in ms)
+        out[cand] = row
+    return out
+
+
+def moved(d: dict) -> bool:
+    """A paired difference the mesh scatter does not explain and large enough to matter."""
+    return abs(d["mean"]) > N_SE * d["se"] and abs(d["mean"]) > SMALLEST_EFFECT
+
+
+def verdicts(res: dict) -> dict:
+    """Per candidate: the class peaks it moves (:func:`moved`) and its mean cost ratio."""
+    out = {}
+    for cand in CANDIDATES:
+        if cand == "default":
+            continue
+        rows = [row["candidates"][cand] for row in res["classes"].values()]
+        out[cand] = {
+            "moves": [
+                f"{name} {label} {row['candidates'][cand][key]['mean']:+.1%}"
+                for name, row in res["classes"].items()
+                for label, key in PEAKS.items()
+                if moved(row["candidates"][cand][key])
+            ],
+            "element_cycles_ratio_mean": float(
+                np.mean([1 + r["element_cycles_ratio"]["mean"] for r in rows])
+            ),
+            "added_mass_fraction_max": max(r["added_mass_fraction_max"] for r in rows),
+        }
+    return out
+
+
+def evaluate(res: dict, check: Check) -> dict:
+    for name, row in res["classes"].items():
+        for label, key in PEAKS.items():
+            ref = {k: v[key] for k, v in row["against_converged"].items()}
+            d = ref["default"]
+            check(
+                f"{name}: {label} peak, the default's distortion floor (0.7) against the "
+                "converged floor (0.2), paired over six meshes",
+                abs(d["mean"]) <= ACCURACY,
+                f"{d['mean']:+.1%} (standard error {d['se']:.1%})",
+                f"within {ACCURACY:.0%}",
+                reason="issue 17: the default within 5 % for every class; the distortion floor "
+                "is a numerical limit, not ice physics, so its error is part of that budget",
+            )
+            p = ref[PLATEAU_PROBE]
+            check(
+                f"{name}: {label} peak, floor 0.3 against 0.2: the reference is converged",
+                not moved(p),
+                f"{p['mean']:+.1%} (standard error {p['se']:.1%})",
+                f"within {N_SE:g} standard errors or {SMALLEST_EFFECT:.0%}",
+                reason="the default is held to the 0.2 floor only if a lower floor no longer "
+                "moves the peaks; differences under 1 % are inside issue 17's 5 % with room",
+                scope=dict(CANDIDATES[PLATEAU_PROBE]),
+            )
+    res["verdicts"] = verdicts(res)
+    for cand in EVIDENCE:
+        v = res["verdicts"][cand]
+        check(
+            f"the paired comparison tells a raised step apart: {cand} moves a peak",
+            bool(v["moves"]),
+            "; ".join(v["moves"]) or "no peak moved",
+            "at least one class and peak moved",
+            reason="a check counts as evidence only if a model it should rule out fails it: "
+            "the plateau check above would pass a floor that changes nothing it can see",
+            kind="evidence",
+        )
+    return res
+
+
+def metrics_of(rec) -> dict:
+    tip = study_module("tippmann2013")
+    m = tip.metrics(rec)
+    if isinstance(rec, tip.Stopped):
+        return {
+            **m,
+            "element_cycles": float("nan"),
+            "solver_s": float("nan"),
+            "added_mass_fraction": float("nan"),
+        }
+    s = rec.impact
+    return {
+        **m,
+        "element_cycles": s.element_cycles,
+        "solver_s": s.solver_time_s,
+        "added_mass_fraction": s.added_mass_fraction,
+    }
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--classes", nargs="*", help="names of field_convergence classes (all)")
+    ap.add_argument("--recheck", action="store_true", help="evaluate the stored results")
+    a = ap.parse_args(argv)
+    check = Check("time_step", scope="default", kind="target")
+    if a.recheck:
+        return recheck(HERE, check, evaluate)
+    tip = study_module("tippmann2013")
+    scatter_case = study_module("mesh_scatter")
+    classes = study_module("field_convergence").CLASSES
+    names = a.classes or list(classes)
+    meshes = {}
+    for n in names:
+
+        def spec_of(d, n=n):
+            return scatter_case._spec(classes[n], K * (1 + d))
+
+        meshes[n] = scatter_case.distinct_meshes(spec_of, scatter_case.CANDIDATE_DS, N_MESHES)
+    specs = {
+        (n, c, d): scatter_case._spec(classes[n], K * (1 + d), **kw)
+        for n in names
+        for c, kw in CANDIDATES.items()
+        for d in meshes[n]
+    }
+    with tip.Runs(a.workers) as runs:
+        done = runs(specs)
+    res = {"size_factor": K, "candidates": CANDIDATES, "classes": {}}
+    walls = []
+    for n in names:
+        runs_of = {c: [metrics_of(done[(n, c, d)][1]) for d in meshes[n]] for c in CANDIDATES}
+        walls += [m["wall_s"] for ms in runs_of.values() for m in ms]
+        res["classes"][n] = {
+            "realisations_d": list(meshes[n]),
+            "runs": {c: [{k: m[k] for k in KEEP} for m in ms] for c, ms in runs_of.items()},
+            "candidates": compare(runs_of),
+            "against_converged": {
+                c: {
+                    key: paired([m[key] for m in ms], [r[key] for r in runs_of[CONVERGED]])
+                    for key in PEAKS.values()
+                }
+                for c, ms in runs_of.items()
+                if c != CONVERGED
+            },
+        }
+    res["wall_time_s"] = float(np.nansum(walls)) / a.workers
+    res["wall_time_definition"] = "sum of the runs' own wall times over the workers"
+    evaluate(res, check)
+    print(report_of(res))
+    return finish(HERE, res, report_of(res), check)
+
+
+KEEP = (
+    "peak_filtered_kN",
+    "peak_mean50us_kN",
+    "impulse_over_momentum",
+    "steps",
+    "element_cycles",
+    "solver_s",
+    "wall_s",
+    "added_mass_fraction",
+    "max_energy_balance_error",
+    "end_reason",
+    "n_elements",
+)
+
+
+def _cycles(row: dict, cand: str) -> float:
+    return float(np.mean([m["element_cycles"] for m in row["runs"][cand]]))
+
+
+def report_of(res: dict) -> str:
+    rows = []
+    for n, row in res["classes"].items():
+        for cand, c in row["candidates"].items():
+            cells = [n, cand]
+            for key in PEAKS.values():
+                d = c[key]
+                mean_kn = np.mean([m[key] for m in row["runs"][cand]])
+                cells.append(
+                    f"{mean_kn:.3f}"
+                    if cand == "default"
+                    else f"{mean_kn:.3f} ({d['mean']:+.1%} +- {d['se']:.1%})"
+                )
+            cells += [
+                f"{1 + c['element_cycles_ratio']['mean']:.2f}",
+                f"{1 + c['solver_time_ratio']['mean']:.2f}",
+                f"{c['added_mass_fraction_max']:.2%}",
+                f"{np.mean(c['impulse_over_momentum']):.3f}",
+            ]
+            rows.append(cells)
+    return (
+        "# Steps the physics needs: a larger step against the peaks\n\n"
+        f"Crushed-ice default at k = {res['size_factor']:g} (1 + d), six different meshes "
+        "per class; each candidate against the default on the same mesh (paired: mean of "
+        "the per-mesh ratio minus 1, +- its standard error). Cost: element-cycles and solver "
+        "time per run over the default's on the same mesh. "
+        "`python validation/time_step/run.py`.\n\n"
+        + markdown_table(
+            [
+                "class",
+                "candidate",
+                "filtered kN",
+                "50 us mean kN",
+                "element-cycles",
+                "solver time",
+                "added mass (max)",
+                "I/mv",
+            ],
+            rows,
+        )
+        + f"\n## Against the converged floor ({CONVERGED})\n\n"
+        "Each candidate against the converged floor on the same mesh (paired), and its "
+        "element-cycles over the converged floor's: the accuracy each step buys, and its "
+        "price.\n\n"
+        + markdown_table(
+            ["class", "candidate", "filtered", "50 us mean", "element-cycles vs converged"],
+            [
+                [n, cand]
+                + [
+                    f"{row['against_converged'][cand][key]['mean']:+.1%} +- "
+                    f"{row['against_converged'][cand][key]['se']:.1%}"
+                    for key in PEAKS.values()
+                ]
+                + [f"{_cycles(row, cand) / _cycles(row, CONVERGED):.2f}"]
+                for n, row in res["classes"].items()
+                for cand in row["against_converged"]
+            ],
+        )
+        + "\n## What each candidate buys and costs\n\n"
+        f"A peak counts as moved when its paired mean is beyond {N_SE:g} standard errors and "
+        f"beyond {SMALLEST_EFFECT:.0%}.\n\n"
+        + markdown_table(
+            ["candidate", "element-cycles (mean over classes)", "added mass (max)", "peaks moved"],
+            [
+                [
+                    cand,
+                    f"{v['element_cycles_ratio_mean']:.2f}",
+                    f"{v['added_mass_fraction_max']:.2%}",
+                    "; ".join(v["moves"]) or "none",
+                ]
+                for cand, v in verdicts(res).items()
+            ],
+        )
+    )
+
+
+if __name__ == "__main__":
+    script_main(main)
