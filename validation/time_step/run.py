@@ -232,6 +232,7 @@ def main(argv=None) -> dict:
     res["wall_time_s"] = float(np.nansum(walls)) / a.workers
     res["wall_time_definition"] = "sum of the runs' own wall times over the workers"
     evaluate(res, check)
+    plot_floor(res, HERE / "floor.png")
     print(report_of(res))
     return finish(HERE, res, report_of(res), check)
 
@@ -249,6 +250,54 @@ KEEP = (
     "end_reason",
     "n_elements",
 )
+
+
+FLOORS = {
+    0.2: "distortion limit 0.2",
+    0.3: "distortion limit 0.3",
+    0.5: "distortion limit 0.5",
+    0.7: "default",
+    0.9: "distortion limit 0.9",
+}
+
+
+def plot_floor(res: dict, path: Path) -> Path:
+    """The two peaks of every class against the converged floor, and the cost, against the
+    floor: what the default's 0.7 gives up and what a lower floor costs."""
+    from hailfem.plots import new_figure, save_figure
+
+    fig, axes = new_figure(1, 3)
+    floors = sorted(FLOORS)
+    for name, row in res["classes"].items():
+        short = name.split(":")[0]
+        for ax, key in zip(axes[:2], PEAKS.values(), strict=True):
+            y = [
+                0.0
+                if FLOORS[f] == CONVERGED
+                else 100 * row["against_converged"][FLOORS[f]][key]["mean"]
+                for f in floors
+            ]
+            ax.plot(floors, y, marker="o", label=short)
+        axes[2].plot(
+            floors, [_cycles(row, FLOORS[f]) / _cycles(row, "default") for f in floors], marker="o"
+        )
+    for ax, label in zip(axes[:2], PEAKS, strict=True):
+        ax.axhspan(-100 * ACCURACY, 100 * ACCURACY, color="0.9", zorder=0)
+        ax.axvline(0.7, color="0.5", ls=":")
+        ax.set(
+            xlabel="distortion floor (fraction of the initial step)",
+            ylabel=f"{label} peak against floor 0.2 (%)",
+            title=f"{label} peak",
+        )
+    axes[2].axvline(0.7, color="0.5", ls=":")
+    axes[2].set(
+        xlabel="distortion floor (fraction of the initial step)",
+        ylabel="element-cycles over the default's",
+        title="cost",
+        yscale="log",
+    )
+    axes[0].legend(fontsize=6)
+    return save_figure(fig, path)
 
 
 def _cycles(row: dict, cand: str) -> float:
@@ -295,6 +344,7 @@ def report_of(res: dict) -> str:
             ],
             rows,
         )
+        + "\n![the peaks and the cost against the distortion floor](floor.png)\n"
         + f"\n## Against the converged floor ({CONVERGED})\n\n"
         "Each candidate against the converged floor on the same mesh (paired), and its "
         "element-cycles over the converged floor's: the accuracy each step buys, and its "
