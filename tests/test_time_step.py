@@ -9,8 +9,9 @@ from hailfem.errors import UsageError
 from hailfem.fem import SolverSettings, build_state
 from hailfem.fem import layout as L
 from hailfem.fem.loop import advance
-from hailfem.fem.mass_scaling import added_node_mass, element_steps, scaled_densities
+from hailfem.fem.mass_scaling import element_steps, scaled_densities
 from hailfem.mesh import mesh_stone
+from hailfem.mesh.quality import tet_min_altitudes, tet_volumes
 from hailfem.run.record import record_from_result
 from hailfem.stone import simulate_stone, stone_spec
 from hailfem.stone.placement import stone_body
@@ -38,9 +39,36 @@ def test_scaled_elements_reach_the_step_and_the_others_keep_their_density(body_a
     np.testing.assert_allclose(scaled_steps[heavy], 1.2 * steps.min(), rtol=1e-12)
     assert np.all(rho[~heavy] == body.density)
     assert 0 < heavy.sum() < 0.2 * heavy.size  # a few slivers, not the mesh
-    extra = added_node_mass(body, rho)
-    assert extra.sum() == pytest.approx(np.sum((rho - body.density) * body.element_volume))
     assert np.all(scaled_densities(steps, body.density, 1.0) == body.density)
+
+
+def test_the_nodes_carry_a_quarter_of_each_element_s_scaled_mass(body_and_material):
+    """The lumped mass of a linear tet at its own density, summed element by element from the
+    geometric volumes, whatever the assembly does."""
+    body, mat = body_and_material
+    state = build_state(
+        body, mat, SolverSettings.of(failure="none", mass_scaled_step=1.2), [0, 0, -30]
+    )
+    rho = state.elements.rho0
+    expected = np.zeros(body.n_nodes)
+    np.add.at(expected, body.tets, (rho * np.abs(tet_volumes(body.points, body.tets)) / 4)[:, None])
+    np.testing.assert_allclose(state.nodes.m, expected, rtol=1e-10)
+    assert state.added_mass_kg == pytest.approx(
+        np.sum((rho - body.density) * body.element_volume), rel=1e-12
+    )
+
+
+def test_without_mass_scaling_the_loop_gets_what_it_got_before(body_and_material):
+    """Ratio 1: the masses, densities and step of the code before mass scaling, to the bit."""
+    body, mat = body_and_material
+    state = build_state(body, mat, SolverSettings.of(failure="none"), [0, 0, -30])
+    assert np.array_equal(state.nodes.m, body.node_mass)
+    assert np.all(state.elements.rho0 == body.density)
+    assert state.added_mass_kg == 0.0
+    c = np.sqrt((mat.bulk_modulus + 4 * mat.shear_modulus / 3) / body.density)
+    q = SolverSettings().viscosity.linear * c
+    alt = tet_min_altitudes(body.points, body.tets)
+    assert state.control.dt_ref == float(alt.min() / (q + np.sqrt(q * q + c * c)))
 
 
 def test_the_first_step_follows_the_heavier_elements(body_and_material):
@@ -86,6 +114,7 @@ def test_mass_scaling_beyond_its_bound_stops_with_a_message():
 
 @pytest.mark.xfail(
     strict=True,
+    raises=AssertionError,
     reason="validation/time_step: the default's 50 us-mean peak of S0 stone 0 is -10.7 % from "
     "the converged distortion floor (0.2) at k = 20 over six meshes, -6.7 % here (k = 10, "
     "four meshes): the floor erodes the crushed pile that carries the load",
@@ -112,4 +141,6 @@ def test_the_default_50us_mean_is_independent_of_the_distortion_floor():
         for floor, runs in peak.items()
     }
     d = case.paired(means[0.7], means[0.2])
+    if not (np.isfinite(d["mean"]) and np.isfinite(d["se"])):  # not the expected failure
+        raise ValueError(f"a run stopped or gave no peak: {d}")
     assert abs(d["mean"]) <= case.ACCURACY, d

@@ -188,12 +188,27 @@ def _floor_row() -> str:
 
     res = _results("time_step")
     peaks = {"filtered": "peak_filtered_kN", "50 us mean": "peak_mean50us_kN"}
-    errors = {
-        label: {
-            n: row["against_converged"]["default"][key]["mean"] for n, row in res["classes"].items()
-        }
-        for label, key in peaks.items()
-    }
+    classes = res["classes"]
+    n_meshes = len(next(iter(classes.values()))["realisations_d"])
+
+    def against(cand: str, key: str) -> dict[str, float]:
+        return {n: row["against_converged"][cand][key]["mean"] for n, row in classes.items()}
+
+    def span(cand: str) -> str:
+        parts = []
+        for label, key in peaks.items():
+            by_class = against(cand, key)
+            worst = max(by_class, key=lambda n: abs(by_class[n]))
+            parts.append(
+                f"{label} {_pct(min(by_class.values()))} to {_pct(max(by_class.values()))} "
+                f"(largest: {worst.split(':')[0]})"
+            )
+        return "; ".join(parts)
+
+    def farthest(cand: str) -> str:
+        values = [v for key in peaks.values() for v in against(cand, key).values()]
+        return _pct(min(values, key=lambda v: -abs(v)))
+
     own = [c for c in res["checks"] if c["kind"] == "target" and c["scope"] == "default"]
     misses = [c for c in own if not c["passed"]]
     miss_text = (
@@ -201,27 +216,31 @@ def _floor_row() -> str:
         if misses
         else " (met: <= 5 % on every class)"
     )
-    spans = []
-    for label, by_class in errors.items():
-        worst = max(by_class, key=lambda n: abs(by_class[n]))
-        spans.append(
-            f"{label} {_pct(min(by_class.values()))} to {_pct(max(by_class.values()))} (largest: "
-            f"{worst.split(':')[0]})"
-        )
     v = res["verdicts"]
-    floor = SolverSettings().time_step.distortion_erosion
+    ts = SolverSettings().time_step
+    held = "mass-scaled step 1.5, floor held"
+    largest_held = max(
+        (row["candidates"][held][key] for row in classes.values() for key in peaks.values()),
+        key=lambda d: abs(d["mean"]),
+    )
+    sat = {f: v[f"distortion limit {f}"]["mean_step_over_largest"] for f in ("0.9", "0.2")}
     return (
-        f"| distortion floor | {floor:g} of the initial step | the run's step sits at it: "
-        f"0.9 costs {v['distortion limit 0.9']['element_cycles_ratio_mean']:.2f} x the "
-        f"element-cycles, 0.3 {v['distortion limit 0.3']['element_cycles_ratio_mean']:.2f} x, "
-        f"0.2 {v['distortion limit 0.2']['element_cycles_ratio_mean']:.2f} x (means over nine "
-        "classes at k = 20). The default against the converged floor (0.2), paired over six "
-        "meshes: " + "; ".join(spans) + miss_text + ". Mass scaling of the slivers that set the "
-        "initial step (`--mass-scaled-step`, at most 1 % added mass) raises the floor with it: "
-        f"1.5 costs {v['mass-scaled step 1.5']['element_cycles_ratio_mean']:.2f} x and moves "
-        f"{len(v['mass-scaled step 1.5']['moves'])} class peaks beyond their scatter; with the "
-        f"floor held it moves {len(v['mass-scaled step 1.5, floor held']['moves'])} and saves "
-        "nothing ([time_step](validation/time_step/report.md)) |"
+        f"| distortion floor | {ts.distortion_erosion:g} of the initial step | the run's step "
+        f"sits at it (mean step over the first: {sat['0.9']:.2f} at 0.9, {sat['0.2']:.2f} at "
+        "0.2); element-cycles "
+        f"over the default's: 0.9 {v['distortion limit 0.9']['element_cycles_ratio_mean']:.2f} x, "
+        f"0.3 {v['distortion limit 0.3']['element_cycles_ratio_mean']:.2f} x, 0.2 "
+        f"{v['distortion limit 0.2']['element_cycles_ratio_mean']:.2f} x (means over "
+        f"{len(classes)} classes at k = {res['size_factor']:g}). The default against the "
+        f"converged floor (0.2), paired over {n_meshes} meshes: {span('default')}{miss_text}; "
+        f"0.9 reaches {farthest('distortion limit 0.9')}. Mass scaling of the slivers that set "
+        f"the initial step (`--mass-scaled-step`, at most {ts.max_added_mass:.0%} added mass "
+        "by default) raises the floor with it: 1.5 costs "
+        f"{v['mass-scaled step 1.5']['element_cycles_ratio_mean']:.2f} x and takes the peaks "
+        f"further from the converged floor (to {farthest('mass-scaled step 1.5')}); with the "
+        f"floor held it costs {v[held]['element_cycles_ratio_mean']:.2f} x and moves no peak "
+        f"beyond its scatter (largest {_pct(largest_held['mean'])} +- "
+        f"{100 * largest_held['se']:.1f} %) ([time_step](validation/time_step/report.md)) |"
     )
 
 

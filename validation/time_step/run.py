@@ -2,8 +2,8 @@
 costs the peaks (issue 17 item 1).
 
 The crushed-ice default runs at the step of its worst element for the whole impact: the
-step starts at the mesh's smallest altitude (a gmsh sliver, 0.29-0.32 g1/k against a
-median of 0.74-0.80) and then sits at the distortion floor (``--distortion-erosion``, 0.7 of
+step starts at the mesh's smallest altitude (a gmsh sliver, 0.36-0.43 of the median altitude
+on these meshes, reported) and then sits at the distortion floor (``--distortion-erosion``, 0.7 of
 that start), where the flattest elements of the crushed pile leave as particles.  So the
 floor is what a larger step would have to move, and the floor is a numerical limit, not
 ice physics: the default's peaks must not depend on it.
@@ -23,9 +23,11 @@ the mesh scatter of the crushed pile (a few per cent per run) is not read as an 
 Cost: element-cycles and the solver's own time against the default's on the same mesh.
 
 Checks: the default against the converged floor within issue 17's 5 % (targets); the 0.3
-floor on the 0.2 floor's plateau (the reference is converged); the raised steps (floor 0.9,
-mass-scaled step 1.5) must move a peak, else the paired comparison could not tell a floor
-change apart (evidence).
+floor on the 0.2 floor's plateau (the reference is converged; nothing below 0.2 is run, so
+"converged" rests on 0.3 against 0.2); the raised steps (floor 0.9, mass-scaled step 1.5)
+must miss that 5 % somewhere, else the default's check could not rule out a floor
+(evidence).  Each run's mean step over its largest shows where the step sat, and steps per
+simulated time the step's own effect apart from a run that ends earlier.
 
     python validation/time_step/run.py [--workers N] [--classes NAME ...] [--recheck]
 """
@@ -59,8 +61,7 @@ CANDIDATES = {
 }
 PEAKS = {"filtered": "peak_filtered_kN", "50 us mean": "peak_mean50us_kN"}
 N_SE = 3.0  # a paired difference within three standard errors is not told from scatter
-# differences under 1 % are below what the 1 % bound on added mass allows and far inside
-# issue 17's 5 %: a paired mean that small is not an effect worth a step
+# a paired mean under 1 % is far inside issue 17's 5 % budget: not an effect worth a step
 SMALLEST_EFFECT = 0.01
 ACCURACY = 0.05  # issue 17: the default within 5 % for every class
 CONVERGED = "distortion limit 0.2"
@@ -90,6 +91,13 @@ def compare(runs: dict) -> dict:
         row["solver_time_ratio"] = paired(
             [m["solver_s"] for m in ms], [b["solver_s"] for b in base]
         )
+        # the step alone, apart from how long the run lasted
+        row["steps_per_simulated_time_ratio"] = paired(
+            [m["steps"] / m["simulated_time_ms"] for m in ms],
+            [b["steps"] / b["simulated_time_ms"] for b in base],
+        )
+        row["mean_step_over_largest"] = float(np.mean([m["mean_step_over_largest"] for m in ms]))
+        row["ended_by_time_limit"] = sum(m["end_reason"] == "time limit" for m in ms)
         row["steps"] = [m["steps"] for m in ms]
         row["added_mass_fraction_max"] = max(m["added_mass_fraction"] for m in ms)
         row["impulse_over_momentum"] = [m["impulse_over_momentum"] for m in ms]
@@ -98,9 +106,19 @@ def compare(runs: dict) -> dict:
     return out
 
 
+def measured(d: dict) -> bool:
+    """Both the paired mean and its standard error exist (no run of the pair stopped)."""
+    return bool(np.isfinite(d["mean"]) and np.isfinite(d["se"]))
+
+
 def moved(d: dict) -> bool:
     """A paired difference the mesh scatter does not explain and large enough to matter."""
     return abs(d["mean"]) > N_SE * d["se"] and abs(d["mean"]) > SMALLEST_EFFECT
+
+
+def misses(d: dict) -> bool:
+    """Outside issue 17's 5 %, and beyond what the mesh scatter explains."""
+    return abs(d["mean"]) > ACCURACY and abs(d["mean"]) > N_SE * d["se"]
 
 
 def verdicts(res: dict) -> dict:
@@ -120,6 +138,10 @@ def verdicts(res: dict) -> dict:
             "element_cycles_ratio_mean": float(
                 np.mean([1 + r["element_cycles_ratio"]["mean"] for r in rows])
             ),
+            "steps_per_simulated_time_ratio_mean": float(
+                np.mean([1 + r["steps_per_simulated_time_ratio"]["mean"] for r in rows])
+            ),
+            "mean_step_over_largest": float(np.mean([r["mean_step_over_largest"] for r in rows])),
             "added_mass_fraction_max": max(r["added_mass_fraction_max"] for r in rows),
         }
     return out
@@ -133,7 +155,7 @@ def evaluate(res: dict, check: Check) -> dict:
             check(
                 f"{name}: {label} peak, the default's distortion floor (0.7) against the "
                 "converged floor (0.2), paired over six meshes",
-                abs(d["mean"]) <= ACCURACY,
+                measured(d) and abs(d["mean"]) <= ACCURACY,
                 f"{d['mean']:+.1%} (standard error {d['se']:.1%})",
                 f"within {ACCURACY:.0%}",
                 reason="issue 17: the default within 5 % for every class; the distortion floor "
@@ -142,7 +164,7 @@ def evaluate(res: dict, check: Check) -> dict:
             p = ref[PLATEAU_PROBE]
             check(
                 f"{name}: {label} peak, floor 0.3 against 0.2: the reference is converged",
-                not moved(p),
+                measured(p) and not moved(p),
                 f"{p['mean']:+.1%} (standard error {p['se']:.1%})",
                 f"within {N_SE:g} standard errors or {SMALLEST_EFFECT:.0%}",
                 reason="the default is held to the 0.2 floor only if a lower floor no longer "
@@ -151,17 +173,35 @@ def evaluate(res: dict, check: Check) -> dict:
             )
     res["verdicts"] = verdicts(res)
     for cand in EVIDENCE:
-        v = res["verdicts"][cand]
+        out = [
+            f"{name} {label} {row['against_converged'][cand][key]['mean']:+.1%} "
+            f"(standard error {row['against_converged'][cand][key]['se']:.1%})"
+            for name, row in res["classes"].items()
+            for label, key in PEAKS.items()
+            if misses(row["against_converged"][cand][key])
+        ]
         check(
-            f"the paired comparison tells a raised step apart: {cand} moves a peak",
-            bool(v["moves"]),
-            "; ".join(v["moves"]) or "no peak moved",
-            "at least one class and peak moved",
+            f"the 5 % against the converged floor rules out a raised step: {cand} misses it",
+            bool(out),
+            "; ".join(out) or "within 5 % on every class and peak",
+            f"outside {ACCURACY:.0%} and beyond {N_SE:g} standard errors on at least one class "
+            "and peak",
             reason="a check counts as evidence only if a model it should rule out fails it: "
-            "the plateau check above would pass a floor that changes nothing it can see",
+            "the default's check would pass any floor if the peaks did not depend on it",
             kind="evidence",
         )
     return res
+
+
+def altitude_spread(spec) -> float:
+    """The mesh's smallest element altitude over its median: how far below the typical
+    element the sliver that sets the initial step lies."""
+    from hailfem.mesh import mesh_stone
+    from hailfem.mesh.quality import tet_min_altitudes
+
+    mesh = mesh_stone(spec.mesh_spec())
+    alt = tet_min_altitudes(mesh.points, mesh.tets)
+    return float(alt.min() / np.median(alt))
 
 
 def metrics_of(rec) -> dict:
@@ -173,6 +213,10 @@ def metrics_of(rec) -> dict:
             "element_cycles": float("nan"),
             "solver_s": float("nan"),
             "added_mass_fraction": float("nan"),
+            "simulated_time_ms": float("nan"),
+            "dt_max_s": float("nan"),
+            "dt_min_s": float("nan"),
+            "mean_step_over_largest": float("nan"),
         }
     s = rec.impact
     return {
@@ -180,6 +224,11 @@ def metrics_of(rec) -> dict:
         "element_cycles": s.element_cycles,
         "solver_s": s.solver_time_s,
         "added_mass_fraction": s.added_mass_fraction,
+        "simulated_time_ms": s.simulated_time_ms,
+        "dt_max_s": s.dt_max_s,
+        "dt_min_s": s.dt_min_s,
+        # the step the run sat at: its mean over the largest (the first, for a crushing run)
+        "mean_step_over_largest": s.simulated_time_ms * 1e-3 / s.steps / s.dt_max_s,
     }
 
 
@@ -218,6 +267,9 @@ def main(argv=None) -> dict:
         walls += [m["wall_s"] for ms in runs_of.values() for m in ms]
         res["classes"][n] = {
             "realisations_d": list(meshes[n]),
+            "smallest_over_median_altitude": [
+                altitude_spread(scatter_case._spec(classes[n], K * (1 + d))) for d in meshes[n]
+            ],
             "runs": {c: [{k: m[k] for k in KEEP} for m in ms] for c, ms in runs_of.items()},
             "candidates": compare(runs_of),
             "against_converged": {
@@ -249,6 +301,10 @@ KEEP = (
     "max_energy_balance_error",
     "end_reason",
     "n_elements",
+    "simulated_time_ms",
+    "dt_max_s",
+    "dt_min_s",
+    "mean_step_over_largest",
 )
 
 
@@ -319,6 +375,9 @@ def report_of(res: dict) -> str:
                 )
             cells += [
                 f"{1 + c['element_cycles_ratio']['mean']:.2f}",
+                f"{1 + c['steps_per_simulated_time_ratio']['mean']:.2f}",
+                f"{c['mean_step_over_largest']:.2f}",
+                f"{c['ended_by_time_limit']} of {len(c['steps'])}",
                 f"{1 + c['solver_time_ratio']['mean']:.2f}",
                 f"{c['added_mass_fraction_max']:.2%}",
                 f"{np.mean(c['impulse_over_momentum']):.3f}",
@@ -328,8 +387,11 @@ def report_of(res: dict) -> str:
         "# Steps the physics needs: a larger step against the peaks\n\n"
         f"Crushed-ice default at k = {res['size_factor']:g} (1 + d), six different meshes "
         "per class; each candidate against the default on the same mesh (paired: mean of "
-        "the per-mesh ratio minus 1, +- its standard error). Cost: element-cycles and solver "
-        "time per run over the default's on the same mesh. "
+        "the per-mesh ratio minus 1, +- its standard error). Cost: element-cycles, steps "
+        "per simulated time (the step alone, apart from when the run ended) and solver time "
+        "per run over the default's on the same mesh; the run's mean step over its largest "
+        "(its first, for a crushing run): where the step sat; runs that ended by the time "
+        "limit rather than by the end-of-load rule. "
         "`python validation/time_step/run.py`.\n\n"
         + markdown_table(
             [
@@ -338,12 +400,23 @@ def report_of(res: dict) -> str:
                 "filtered kN",
                 "50 us mean kN",
                 "element-cycles",
+                "steps per simulated time",
+                "mean step / largest",
+                "ended by time limit",
                 "solver time",
                 "added mass (max)",
                 "I/mv",
             ],
             rows,
         )
+        + "\nThe mesh's smallest element altitude over its median (the sliver that sets the "
+        "initial step, and with it the floor): "
+        + "; ".join(
+            f"{n.split(':')[0]} {min(r['smallest_over_median_altitude']):.2f}-"
+            f"{max(r['smallest_over_median_altitude']):.2f}"
+            for n, r in res["classes"].items()
+        )
+        + ".\n"
         + "\n![the peaks and the cost against the distortion floor](floor.png)\n"
         + f"\n## Against the converged floor ({CONVERGED})\n\n"
         "Each candidate against the converged floor on the same mesh (paired), and its "
@@ -367,11 +440,20 @@ def report_of(res: dict) -> str:
         f"A peak counts as moved when its paired mean is beyond {N_SE:g} standard errors and "
         f"beyond {SMALLEST_EFFECT:.0%}.\n\n"
         + markdown_table(
-            ["candidate", "element-cycles (mean over classes)", "added mass (max)", "peaks moved"],
+            [
+                "candidate",
+                "element-cycles (mean over classes)",
+                "steps per simulated time (mean)",
+                "mean step / largest (mean)",
+                "added mass (max)",
+                "peaks moved",
+            ],
             [
                 [
                     cand,
                     f"{v['element_cycles_ratio_mean']:.2f}",
+                    f"{v['steps_per_simulated_time_ratio_mean']:.2f}",
+                    f"{v['mean_step_over_largest']:.2f}",
                     f"{v['added_mass_fraction_max']:.2%}",
                     "; ".join(v["moves"]) or "none",
                 ]
