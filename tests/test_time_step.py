@@ -144,3 +144,14 @@ def test_the_default_50us_mean_is_independent_of_the_distortion_floor():
     if not (np.isfinite(d["mean"]) and np.isfinite(d["se"])):  # not the expected failure
         raise ValueError(f"a run stopped or gave no peak: {d}")
     assert abs(d["mean"]) <= case.ACCURACY, d
+
+
+def test_a_spinning_mass_scaled_stone_spins_about_the_centre_of_the_mass_that_moves():
+    s = SolverSettings.of(failure="none", mass_scaled_step=1.2)
+    spec = stone_spec(0.012, speed=30.0, size_factor=6, symmetry="full", settings=s)
+    mat = spec.material
+    body = stone_body(mesh_stone(spec.mesh_spec()), mat)  # no mirror plane holds a node
+    state = build_state(body, mat, s, [0.0, 0.0, 0.0], angular_velocity=[300.0, -200.0, 100.0])
+    momentum = (state.nodes.m[:, None] * state.nodes.v).sum(axis=0)
+    typical = state.nodes.m.sum() * 300.0 * np.ptp(body.points[:, 0])
+    np.testing.assert_allclose(momentum, 0.0, atol=1e-12 * typical)

@@ -69,7 +69,8 @@ class TimeStepOptions:
         cli="--mass-scaled-step",
         help="raise the mesh's initial stable step to this multiple of its smallest element's "
         "by adding mass to the elements below it (element mass scaling; the added mass is in "
-        "every summary); the distortion floor, a fraction of that step, rises with it; 1: off",
+        "every summary); the distortion floor and the collapse limit, fractions of that step, "
+        "rise with it; 1: off",
     )
     max_added_mass: float = option(
         0.01,

@@ -54,7 +54,8 @@ added mass), deviatoric Cauchy stress (E, 6) and mean stress (E,) Pa, status (E,
 ``n_active`` (1,) int64."""
 
 Solid = namedtuple("Solid", ["bulk", "shear", "density", "m_dil", "inv4g"])
-Solid.__doc__ = """Elastic constants: bulk and shear modulus (Pa), density (kg/m^3),
+Solid.__doc__ = """Elastic constants: bulk and shear modulus (Pa), the body's density (kg/m^3;
+without mass scaling: the element loop reads each element's own, ``Elements.rho0``),
 dilatational modulus K + 4G/3 (Pa), 1 / 4G (1/Pa)."""
 
 Control = namedtuple("Control", ["safety", "dt_ref", "dt_distorted", "dt_collapsed", "gravity"])
@@ -189,11 +190,6 @@ def build_state(
     x = body.points.copy()
     velocity = np.asarray(velocity, dtype=float)
     v = velocity.copy() if velocity.shape == (n, 3) else np.tile(velocity.reshape(3), (n, 1))
-    if angular_velocity is not None and np.any(angular_velocity):
-        centre = (body.node_mass[:, None] * x).sum(axis=0) / body.mass
-        v += np.cross(np.asarray(angular_velocity, dtype=float), x - centre)
-    for bit, axis in ((1, 0), (2, 1), (4, 2)):
-        v[(body.fix & bit) != 0, axis] = 0.0
 
     ts = settings.time_step
     steps = element_steps(body, material, settings.viscosity.linear)
@@ -210,6 +206,12 @@ def build_state(
                 "ratio or raise the limit (at most 5 %)"
             )
         node_mass += extra
+    if angular_velocity is not None and np.any(angular_velocity):
+        # about the centre of the mass that moves, added mass included: no net momentum
+        centre = (node_mass[:, None] * x).sum(axis=0) / float(node_mass.sum())
+        v += np.cross(np.asarray(angular_velocity, dtype=float), x - centre)
+    for bit, axis in ((1, 0), (2, 1), (4, 2)):
+        v[(body.fix & bit) != 0, axis] = 0.0
     dt_ref = ts.mass_scaled_step * float(steps.min())
     ctx = PackContext(material=material, body=body, dt_ref=dt_ref)
     options = {name: getattr(settings, name) for name in MODEL_SLOTS}
