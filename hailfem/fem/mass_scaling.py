@@ -1,12 +1,12 @@
 """Element mass scaling: the mesh's few flattest elements made heavier so that the whole
 mesh runs at a larger step.
 
-The explicit step is set by the mesh's smallest altitude, and a gmsh mesh of a stone
-has a few slivers far below its typical element (``validation/time_step`` reports how far
-on its meshes).  An element's stable step
-grows as the square root of its density (``dt = l / (c (c_lin + sqrt(1 + c_lin^2)))``
-with ``c = sqrt(M / rho)``), so the elements whose step is below ``ratio`` times the
-smallest get the density that puts them at exactly that step.  The cost is inertia that
+The explicit step is set by the mesh's smallest altitude, and a gmsh mesh of a stone has
+a few slivers far below its typical element (``validation/time_step`` reports how far on
+its meshes).  An element's stable step grows as the square root of its density
+(``dt = l / (c (c_lin + sqrt(1 + c_lin^2)))`` with ``c = sqrt(M / rho)``), so the elements
+whose step is below ``ratio`` times the smallest get the density that puts them at exactly
+that step.  The cost is inertia that
 is not ice: the added mass, reported in every summary and bounded by the caller.
 """
 

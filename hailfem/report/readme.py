@@ -207,7 +207,7 @@ def _floor_row() -> str:
 
     def farthest(cand: str) -> str:
         values = [v for key in peaks.values() for v in against(cand, key).values()]
-        return _pct(min(values, key=lambda v: -abs(v)))
+        return _pct(max(values, key=abs))
 
     own = [c for c in res["checks"] if c["kind"] == "target" and c["scope"] == "default"]
     misses = [c for c in own if not c["passed"]]
@@ -233,14 +233,16 @@ def _floor_row() -> str:
         f"{v['distortion limit 0.2']['element_cycles_ratio_mean']:.2f} x (means over "
         f"{len(classes)} classes at k = {res['size_factor']:g}). The default against the "
         f"converged floor (0.2), paired over {n_meshes} meshes: {span('default')}{miss_text}; "
-        f"0.9 reaches {farthest('distortion limit 0.9')}. Mass scaling of the slivers that set "
-        f"the initial step (`--mass-scaled-step`, at most {ts.max_added_mass:.0%} added mass "
-        "by default) raises the floor with it: 1.5 costs "
-        f"{v['mass-scaled step 1.5']['element_cycles_ratio_mean']:.2f} x and takes the peaks "
-        f"further from the converged floor (to {farthest('mass-scaled step 1.5')}); with the "
-        f"floor held it costs {v[held]['element_cycles_ratio_mean']:.2f} x and moves no peak "
-        f"beyond its scatter (largest {_pct(largest_held['mean'])} +- "
-        f"{100 * largest_held['se']:.1f} %) ([time_step](validation/time_step/report.md)) |"
+        f"largest difference at 0.9 {farthest('distortion limit 0.9')}, at the default "
+        f"{farthest('default')}. Mass scaling of the slivers that set the initial step "
+        f"(`--mass-scaled-step`, at most {ts.max_added_mass:.0%} added mass by default) raises "
+        "the floor with it: 1.5 costs "
+        f"{v['mass-scaled step 1.5']['element_cycles_ratio_mean']:.2f} x, largest difference "
+        f"{farthest('mass-scaled step 1.5')}; with the floor held it costs "
+        f"{v[held]['element_cycles_ratio_mean']:.2f} x and moves {len(v[held]['moves'])} class "
+        f"peaks beyond 3 standard errors and 1 % against the default (largest "
+        f"{_pct(largest_held['mean'])} +- {100 * largest_held['se']:.1f} %) "
+        "([time_step](validation/time_step/report.md)) |"
     )
 
 
