@@ -30,6 +30,9 @@ must miss that 5 % somewhere, else the default's check could not rule out a floo
 simulated time the step's own effect apart from a run that ends earlier.
 
     python validation/time_step/run.py [--workers N] [--classes NAME ...] [--recheck]
+
+Beside it, ``s0.py`` runs the paper's S0 field at the default floor and at 0.3 (``s0.md``):
+what the floor does to the main job's loads and what the converged floor costs it.
 """
 
 from __future__ import annotations
