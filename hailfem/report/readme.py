@@ -224,6 +224,15 @@ def _floor_row() -> str:
         key=lambda d: abs(d["mean"]),
     )
     sat = {f: v[f"distortion limit {f}"]["mean_step_over_largest"] for f in ("0.9", "0.2")}
+    best = res.get("cheapest_floor_within_accuracy")
+    cheapest = (
+        "the highest floor within 5 % of the converged one on every class, with two standard "
+        f"errors to spare, is {best['floor']:g} "
+        f"(largest difference {_pct(best['largest_difference'])}), at "
+        f"{best['element_cycles_ratio_mean']:.2f} x the default's element-cycles"
+        if best
+        else "no floor above 0.2 is within 5 % of it on every class"
+    )
     return (
         f"| distortion floor | {ts.distortion_erosion:g} of the initial step | the run's step "
         f"sits at it (mean step over the first: {sat['0.9']:.2f} at 0.9, {sat['0.2']:.2f} at "
@@ -234,7 +243,7 @@ def _floor_row() -> str:
         f"{len(classes)} classes at k = {res['size_factor']:g}). The default against the "
         f"converged floor (0.2), paired over {n_meshes} meshes: {span('default')}{miss_text}; "
         f"largest difference at 0.9 {farthest('distortion limit 0.9')}, at the default "
-        f"{farthest('default')}. Mass scaling of the slivers that set the initial step "
+        f"{farthest('default')}; {cheapest}. Mass scaling of the slivers that set the initial step "
         f"(`--mass-scaled-step`, at most {ts.max_added_mass:.0%} added mass by default) raises "
         "the floor with it: 1.5 costs "
         f"{v['mass-scaled step 1.5']['element_cycles_ratio_mean']:.2f} x, largest difference "

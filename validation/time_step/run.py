@@ -11,7 +11,7 @@ ice physics: the default's peaks must not depend on it.
 Candidates, each on every class of ``validation/field_convergence`` at k = 20 on six
 different meshes (``validation/mesh_scatter``'s k (1 + d)):
 
-* the floor alone at 0.2, 0.3, 0.5 and 0.9 of the initial step (0.2 is the converged
+* the floor alone at 0.2, 0.3, 0.4, 0.5 and 0.9 of the initial step (0.2 is the converged
   reference the default is held to; 0.3 against it shows that it is converged);
 * element mass scaling (``--mass-scaled-step R``): the elements whose step is below R times
   the smallest get the density that puts them at R times it (added mass in every summary,
@@ -54,6 +54,7 @@ CANDIDATES = {
     # is checked; a lower floor costs more steps still)
     "distortion limit 0.2": {"distortion_erosion": 0.2},
     "distortion limit 0.3": {"distortion_erosion": 0.3},
+    "distortion limit 0.4": {"distortion_erosion": 0.4},
     "distortion limit 0.5": {"distortion_erosion": 0.5},
     "distortion limit 0.9": {"distortion_erosion": 0.9},
     "mass-scaled step 1.25": {"mass_scaled_step": 1.25},
@@ -150,6 +151,37 @@ def verdicts(res: dict) -> dict:
     return out
 
 
+def cheapest_floor(res: dict) -> dict | None:
+    """The highest floor (the fewest steps) whose peaks are within issue 17's 5 % of the
+    converged floor on every class with two standard errors to spare (a pass by a hair
+    is not a floor to choose), with its element-cycles over the default's."""
+    best = None
+    for floor in sorted(FLOORS):
+        cand = FLOORS[floor]
+        if cand == CONVERGED:
+            continue
+        diffs = [
+            row["against_converged"][cand][key]
+            for row in res["classes"].values()
+            for key in PEAKS.values()
+        ]
+        if all(measured(d) and abs(d["mean"]) + 2 * d["se"] <= ACCURACY for d in diffs):
+            worst = max(diffs, key=lambda d: abs(d["mean"]))
+            best = {
+                "floor": floor,
+                "largest_difference": worst["mean"],
+                "element_cycles_ratio_mean": float(
+                    np.mean(
+                        [
+                            1 + row["candidates"][cand]["element_cycles_ratio"]["mean"]
+                            for row in res["classes"].values()
+                        ]
+                    )
+                ),
+            }
+    return best
+
+
 def evaluate(res: dict, check: Check) -> dict:
     for name, row in res["classes"].items():
         for label, key in PEAKS.items():
@@ -175,6 +207,7 @@ def evaluate(res: dict, check: Check) -> dict:
                 scope=dict(CANDIDATES[PLATEAU_PROBE]),
             )
     res["verdicts"] = verdicts(res)
+    res["cheapest_floor_within_accuracy"] = cheapest_floor(res)
     for cand in EVIDENCE:
         out = [
             f"{name} {label} {row['against_converged'][cand][key]['mean']:+.1%} "
@@ -314,6 +347,7 @@ KEEP = (
 FLOORS = {
     0.2: "distortion limit 0.2",
     0.3: "distortion limit 0.3",
+    0.4: "distortion limit 0.4",
     0.5: "distortion limit 0.5",
     0.7: "default",
     0.9: "distortion limit 0.9",
