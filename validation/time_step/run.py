@@ -38,6 +38,7 @@ what the floor does to the main job's loads and what the converged floor costs i
 from __future__ import annotations
 
 import argparse
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -240,8 +241,15 @@ def altitude_spread(spec) -> float:
     return float(alt.min() / np.median(alt))
 
 
+@functools.cache
+def tippmann():
+    """The tippmann2013 study, loaded once: its ``Runs``, ``Stopped`` and ``metrics`` (a
+    second load would make a second ``Stopped`` class that its own runs are not)."""
+    return study_module("tippmann2013")
+
+
 def metrics_of(rec) -> dict:
-    tip = study_module("tippmann2013")
+    tip = tippmann()
     m = tip.metrics(rec)
     if isinstance(rec, tip.Stopped):
         return {
@@ -277,7 +285,7 @@ def main(argv=None) -> dict:
     check = Check("time_step", scope="default", kind="target")
     if a.recheck:
         return recheck(HERE, check, evaluate)
-    tip = study_module("tippmann2013")
+    tip = tippmann()
     scatter_case = study_module("mesh_scatter")
     classes = study_module("field_convergence").CLASSES
     names = a.classes or list(classes)
@@ -494,7 +502,7 @@ def report_of(res: dict) -> str:
                     f"{v['added_mass_fraction_max']:.2%}",
                     "; ".join(v["moves"]) or "none",
                 ]
-                for cand, v in verdicts(res).items()
+                for cand, v in res["verdicts"].items()
             ],
         )
     )

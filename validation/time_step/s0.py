@@ -1,7 +1,7 @@
 """The paper's S0 field at the default distortion floor and at the converged one: what the
 floor does to the main job's loads, and what the converged floor costs it.
 
-All six S0 stones are fast (100 m/s) and flat (g2/g1 0.02-0.47), the class whose 50 us
+All six S0 stones are fast (100 m/s) and flat (g2/g1 0.03-0.47), the class whose 50 us
 mean depends most on the floor (``run.py``).  One mesh per stone (the default k = 20), so
 a stone's difference carries its one-run scatter (a few per cent, ``validation/mesh_scatter``);
 the mean over the six is the field's.  A diagnosis beside ``run.py``, not a check.
@@ -30,8 +30,8 @@ def main(argv=None) -> dict:
     from hailfem.stone.spec import StoneModel
     from hailfem.validation import markdown_table, study_module
 
-    tip = study_module("tippmann2013")
     case = study_module("time_step")
+    tip = case.tippmann()
     field = paper_field_s0()
     models = {
         "default": StoneModel(),
