@@ -15,6 +15,7 @@ import numpy as np
 from hailfem.errors import SimulationError
 from hailfem.fem import layout as L
 from hailfem.fem.body import Body
+from hailfem.fem.free_flight import FlightForecast
 from hailfem.fem.settings import SolverSettings
 from hailfem.fem.state import SolverState
 from hailfem.mesh.quality import tet_min_altitudes
@@ -110,17 +111,38 @@ class EnergyBalance(Monitor):
 
 
 class EndWhenDone(Monitor):
-    """End once the force has been zero for a while and nothing moves towards the plane.
+    """End once the force has been zero for a while and the load is done.
 
-    Nothing moves towards the plane when the downward momentum of all nodes above
-    it is below 2 % of the stone's initial momentum (vibrations of a stone that
-    rebounds, or a few drifting particles, do not hold a finished run).  A hard limit
-    ``t_end`` applies regardless.
+    ``rule`` says when the load is done:
+
+    * ``"momentum"`` (the default): the downward momentum of all nodes above the plane is
+      below 2 % of the stone's initial momentum (vibrations of a stone that rebounds, or
+      a few drifting particles, do not hold a finished run);
+    * ``"forecast"``: what will still land before the time limit, predicted from the state
+      (:func:`hailfem.fem.free_flight.arriving_momentum`: pieces of intact ice fly as rigid
+      bodies, turning as they go, loose nodes fly straight), is below ``arriving`` times
+      the stone's ``m v``.  Node momentum says nothing about that: a stone that spins as
+      it leaves moves half its nodes towards the plane and never returns, and a cracked
+      one turns a piece down onto the plane again while most nodes move away
+      (``validation/end_of_load``).  A forecast that sees a strike coming is not repeated
+      before that strike is due (nor within the quiet time).
+
+    A hard limit ``t_end`` applies regardless.
     """
 
-    def __init__(self, quiet_time: float):
+    def __init__(self, quiet_time: float, rule: str = "momentum", arriving: float = 1e-3):
         self.quiet_time = quiet_time
+        self.rule = rule
+        self.arriving = arriving
         self.zero_since: float | None = None
+        self.next_forecast = -np.inf
+        self.forecast: FlightForecast | None = None
+
+    def start(self, run: Run) -> None:
+        # a strike is a piece passing within 1 % of the stone's size of the plane: far
+        # above the pieces' elastic vibration (micrometres), and conservative
+        extent = float(np.max(np.ptp(run.body.points, axis=0)))
+        self.forecast = FlightForecast(0.01 * extent)
 
     def check(self, run: Run) -> str | None:
         st = run.state
@@ -138,12 +160,31 @@ class EndWhenDone(Monitor):
             self.zero_since = t
         if t - self.zero_since < self.quiet_time:
             return None
+        if self.rule == "forecast":
+            return self._forecast_done(run)
         # what still falls: downward momentum of everything above the plane
         above = st.x[:, 2] > 0.0
         falling = float(np.sum(st.m[above] * np.minimum(st.v[above, 2], 0.0)))
         if falling < -0.02 * float(st.m.sum()) * run.speed:
             return None
         return "force zero and nothing moving towards the plane"
+
+    def _forecast_done(self, run: Run) -> str | None:
+        st = run.state
+        t = st.time
+        if t < self.next_forecast:
+            return None
+        nd, el = st.nodes, st.elements
+        x = nd.x.copy()
+        asleep = nd.sleep_t >= 0.0  # free particles the loop no longer steps
+        x[asleep] += (t - nd.sleep_t[asleep])[:, None] * nd.v[asleep]
+        live = el.active[: st.n_active]
+        intact = live[el.status[live] == L.ACTIVE]
+        arriving = self.forecast(x, nd.v, nd.m, nd.fix, el.conn[intact], run.t_end - t)
+        if arriving < self.arriving * float(nd.m.sum()) * run.speed:
+            return "force zero and nothing more lands on the plane"
+        self.next_forecast = t + max(self.forecast.last_strike or 0.0, self.quiet_time)
+        return None
 
 
 class ProgressBar(Monitor):

@@ -108,11 +108,32 @@ class RunOptions:
     quiet_time_factor: float = option(
         0.05,
         low=0.0,
-        high=10.0,
+        high=1e4,
         cli="--quiet-time-factor",
         help="end once the force has been zero for this multiple of g1/|v|, the stone's "
-        "crossing time at its own speed (at least 10 output intervals), and less than 0.02 "
-        "m v moves towards the plane",
+        "crossing time at its own speed (at least 10 output intervals) and the load is "
+        "done (--end-rule); above --end-time-factor every run goes to its time limit",
+    )
+    end_rule: str = option(
+        "momentum",
+        choices=("momentum", "forecast"),
+        cli="--end-rule",
+        help="when a quiet run's load is done: 'momentum', less than 0.02 m v in the node "
+        "velocities towards the plane; 'forecast', less than --arriving-momentum will still "
+        "land before the time limit, its pieces flying as rigid bodies (it ends a stone "
+        "that spins away, and follows one whose pieces strike again)",
+    )
+    arriving_momentum: float = option(
+        0.001,
+        low=0.0,
+        high=1.0,
+        low_open=True,
+        cli="--arriving-momentum",
+        help="with --end-rule forecast, a quiet run ends when the momentum that will still "
+        "land on the plane before the time limit (its pieces flying as rigid bodies, loose "
+        "particles straight) is below this fraction of m v; a strike gives back at most "
+        "twice what it brings, so the impulse the run leaves out is at most twice this "
+        "fraction of m v",
     )
     energy_limit: float = option(
         0.05,

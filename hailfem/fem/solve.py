@@ -189,7 +189,11 @@ def simulate(
     quiet = max(
         settings.run.quiet_time_factor * time_scale * speed / own_speed, 10 * out.output_interval
     )
-    hooks = [EnergyBalance(settings.run.energy_limit), EndWhenDone(quiet), *monitors]
+    hooks = [
+        EnergyBalance(settings.run.energy_limit),
+        EndWhenDone(quiet, settings.run.end_rule, settings.run.arriving_momentum),
+        *monitors,
+    ]
     interval = out.output_interval
     out_t, out_f = state.book.out_t, state.book.out_f
     for h in hooks:

@@ -1,0 +1,171 @@
+"""What still reaches the target: the stone's pieces in free flight, predicted as rigid bodies.
+
+Once no force acts, each piece of intact ice (a set of nodes joined by intact elements)
+flies as a rigid body: its centre moves at constant velocity and it turns with constant
+angular momentum (torque-free, Euler's equations).  Whether it strikes the plane again is
+a question of geometry, not of the momentum its nodes have now: a stone that spins as it
+leaves moves half its nodes towards the plane without ever returning, and a stone that
+rebounds slowly can turn its long axis down and strike again.  Nodes joined by no intact
+element (crushed ice that carries no tension, eroded particles) fly straight.
+
+:func:`arriving_momentum` sums what will still land: ``M |v_n|`` of each piece at its
+predicted strike (``v_n`` the normal speed of its lowest point there) and ``m |v_z|`` of
+each loose node moving towards the plane.  A mirror model is completed by reflection
+before the prediction, so a piece cut by a mirror plane turns as the whole piece does.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from hailfem.fem.body import FIX_X, FIX_Y
+
+__all__ = ["FlightForecast", "arriving_momentum", "pieces"]
+
+
+def pieces(n_nodes: int, intact_conn: np.ndarray) -> tuple[int, np.ndarray]:
+    """Label the nodes by the piece of intact ice they belong to.
+
+    ``intact_conn`` (E, 4): the intact elements' nodes.  Returns ``(n, labels)``:
+    labels (N,) int, ``-1`` for a node of no intact element.
+    """
+    labels = np.full(n_nodes, -1, dtype=np.int64)
+    if len(intact_conn) == 0:
+        return 0, labels
+    # a star per element (node 0 to 1, 2, 3) joins its four nodes
+    rows = np.repeat(intact_conn[:, 0], 3)
+    cols = intact_conn[:, 1:].ravel()
+    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), (n_nodes, n_nodes))
+    _, lab = connected_components(graph, directed=False)
+    used = np.zeros(n_nodes, dtype=bool)
+    used[intact_conn.ravel()] = True
+    uniq, dense = np.unique(lab[used], return_inverse=True)
+    labels[used] = dense
+    return len(uniq), labels
+
+
+def _mirrored(x: np.ndarray, v: np.ndarray, m: np.ndarray, mirrors: int):
+    """The whole body from a mirror model: copies reflected in x = 0 and/or y = 0."""
+    xs, vs, ms = [x], [v], [m]
+    for flag, axis in ((FIX_X, 0), (FIX_Y, 1)):
+        if mirrors & flag:
+            for i in range(len(xs)):
+                xr, vr = xs[i].copy(), vs[i].copy()
+                xr[:, axis] *= -1.0
+                vr[:, axis] *= -1.0
+                xs.append(xr)
+                vs.append(vr)
+                ms.append(ms[i])
+    return np.concatenate(xs), np.concatenate(vs), np.concatenate(ms)
+
+
+def _rotation(w: np.ndarray) -> np.ndarray:
+    """Rotation matrix of rotation vector ``w`` (rad), Rodrigues' formula."""
+    angle = float(np.linalg.norm(w))
+    if angle < 1e-300:
+        return np.eye(3)
+    k = w / angle
+    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * kx + (1.0 - np.cos(angle)) * kx @ kx
+
+
+def _strike(x, v, m, margin: float, horizon: float):
+    """First strike of one rigid piece within ``horizon`` (s): ``(t, v_n)`` or ``None``.
+
+    The piece is clear for good once its centre is higher than its farthest node is from
+    the centre plus ``margin``; before that its lowest node is followed at sampled times,
+    close enough that no node moves more than ``margin / 2`` between samples.
+    """
+    mass = m.sum()
+    xc = (m @ x) / mass
+    vc = (m @ v) / mass
+    r = x - xc
+    inertia = np.eye(3) * np.einsum("i,ij,ij->", m, r, r) - np.einsum("i,ij,ik->jk", m, r, r)
+    ang_mom = np.einsum("i,ij->j", m, np.cross(r, v - vc))
+    try:
+        inv_inertia = np.linalg.inv(inertia)
+    except np.linalg.LinAlgError:
+        inv_inertia = np.linalg.pinv(inertia)
+    reach = float(np.sqrt(np.max(np.einsum("ij,ij->i", r, r))))
+    if vc[2] > 0.0:
+        horizon = min(horizon, (reach + margin - xc[2]) / vc[2])
+    if horizon <= 0.0:
+        return None
+    rot = np.eye(3)
+    t = 0.0
+    while True:
+        w = rot @ inv_inertia @ rot.T @ ang_mom
+        rr = r @ rot.T
+        z = xc[2] + vc[2] * t + rr[:, 2]
+        z_low = float(z.min())
+        near = z < margin
+        if near.any():
+            # (w x r)_z of the nodes near the plane: a strike only where they approach it
+            v_n = vc[2] + w[0] * rr[near, 1] - w[1] * rr[near, 0]
+            if v_n.min() < 0.0:
+                return t, float(v_n.min())
+        if t >= horizon:
+            return None
+        speed = abs(vc[2]) + float(np.linalg.norm(w)) * reach
+        # no node can reach the plane before its lowest one has closed its gap
+        dt = max(0.5 * margin, z_low - margin) / max(speed, 1e-300)
+        dt = min(dt, horizon - t)
+        rot = _rotation(w * dt) @ rot
+        t += dt
+
+
+class FlightForecast:
+    """The momentum that will still land on the plane, from the state of a quiet run.
+
+    ``margin`` (m): a piece whose lowest node comes within it of the plane counts as a
+    strike (the pieces' elastic vibration is far below it).
+    """
+
+    def __init__(self, margin: float):
+        self.margin = float(margin)
+        self.last_strike: float | None = None  # time from now of the earliest strike (s)
+
+    def __call__(self, x, v, m, fix, intact_conn, horizon: float) -> float:
+        return arriving_momentum(x, v, m, fix, intact_conn, horizon, self.margin, self)
+
+
+def arriving_momentum(
+    x: np.ndarray,
+    v: np.ndarray,
+    m: np.ndarray,
+    fix: np.ndarray,
+    intact_conn: np.ndarray,
+    horizon: float,
+    margin: float,
+    forecast: FlightForecast | None = None,
+) -> float:
+    """Momentum (N s, of the model: a mirror model's share) that still lands within
+    ``horizon`` (s).
+
+    ``x``, ``v`` (N, 3) m, m/s; ``m`` (N,) kg; ``fix`` (N,) the nodes' fixed directions
+    (a mirror model's plane nodes: :data:`FIX_X`, :data:`FIX_Y`); ``intact_conn`` (E, 4) the
+    intact elements.  A piece is reflected in the mirror planes it lies on.
+    """
+    n, labels = pieces(len(m), intact_conn)
+    loose = labels < 0
+    above = x[:, 2] > 0.0
+    # a loose node lands when it has crossed its height, if that is within the horizon
+    falling = loose & above & (v[:, 2] < 0.0)
+    falling[falling] = x[falling, 2] <= -v[falling, 2] * horizon
+    total = float(np.sum(m[falling] * -v[falling, 2]))
+    earliest = None
+    for p in range(n):
+        sel = labels == p
+        mirrors = int(np.bitwise_or.reduce(fix[sel])) & (FIX_X | FIX_Y)
+        copies = 1 << bin(mirrors).count("1")
+        xp, vp, mp = _mirrored(x[sel], v[sel], m[sel], mirrors)
+        hit = _strike(xp, vp, mp, margin, horizon)
+        if hit is not None:
+            t_hit, v_n = hit
+            total += mp.sum() / copies * max(-v_n, 0.0)
+            earliest = t_hit if earliest is None else min(earliest, t_hit)
+    if forecast is not None:
+        forecast.last_strike = earliest
+    return total
