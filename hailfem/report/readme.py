@@ -255,6 +255,43 @@ def _floor_row() -> str:
     )
 
 
+def _end_row() -> str:
+    """How a quiet run ends: both rules against the run followed to its time limit."""
+    from hailfem.fem.settings import SolverSettings
+
+    res = _results("end_of_load")
+    impulse = [c for c in res["checks"] if "impulse against the run followed" in c["check"]]
+
+    def tally(rule: str) -> str:
+        mine = [c for c in impulse if f"), {rule}:" in c["check"]]
+        worst = max(mine, key=lambda c: abs(float(c["value"].split("%")[0])))
+        return (
+            f"{sum(c['passed'] for c in mine)} of {len(mine)} within 0.2 % (largest "
+            f"{worst['value'].split(' (')[0]}: {worst['check'].split(' (k')[0]})"
+        )
+
+    spin = {
+        rule: c
+        for c in res["checks"]
+        for rule in ("default", "forecast")
+        if c["check"].startswith("a stone that spins away") and f"), {rule}:" in c["check"]
+    }
+    totals = res["solver_s_total"]
+    n = len(res["stones"]) + len(res["real_storm"])
+    return (
+        f"| end of a run | `{SolverSettings().run.end_rule}`: force zero for 5 % of g1/|v| "
+        "and less than 2 % of m v in the node velocities towards the plane | normal and "
+        f"tangential impulses against the same run followed to its time limit, {n} stones: "
+        f"default {tally('default')}; `--end-rule forecast` (what will still land, the pieces "
+        f"flying as rigid bodies, below 0.1 % of m v) {tally('forecast')}. A stone that spins "
+        f"away is followed after its last strike for {spin['default']['value'].split(' after')[0]}"
+        f" by the default, {spin['forecast']['value'].split(' after')[0]} by the forecast; solver "
+        f"time over the {n} stones: default {totals['default']:.0f} s, forecast "
+        f"{totals['forecast']:.0f} s. The default stays until every case has been rerun with "
+        "the forecast ([end_of_load](validation/end_of_load/report.md)) |"
+    )
+
+
 def _pole_row() -> str:
     ratios = []
     for case in ("tippmann", "field stone"):
@@ -351,6 +388,7 @@ def _defaults() -> str:
             _symmetry_row(),
             _safety_row(),
             _floor_row(),
+            _end_row(),
             _pole_row(),
             _filter_row(),
         ]

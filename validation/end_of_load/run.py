@@ -1,21 +1,28 @@
-"""End of the load: a sliding stone's run ends when its load is done.
+"""End of the load: when a quiet run's load is done, against the run followed to its limit.
 
-A run ends once the force has been zero for a quiet time and less than 2 % of m v still
-moves towards the target.  The quiet time was 5 % of g1 / v_n, the crossing time at the
-normal speed: a grazing stone (0.85 m/s normal, 17.7 m/s along the target) was followed
-for 1 ms after a 0.2 ms load.  It is now 5 % of g1 / |v|, the crossing time at the stone's
-own speed: a gap in the load closes at the speed the ice moves, along the target too.
+A run ends once the force has been zero for a quiet time (5 % of g1 / |v|, the crossing
+time at the stone's own speed) and the load is done.  Two rules say when it is:
 
-Each stone runs twice on the same mesh: with the default and with the quiet time of
-before (re-implemented here as a monitor, the default's quiet time made longer than any
-run).  Normal impacts are unchanged by construction (|v| = v_n): one is run to show the
-two are bit-identical.  Targets: the normal and tangential impulses within 0.2 % of the
-longer run (issue 17), the filtered and 1 us-mean peaks unchanged.
+* ``momentum`` (the default): less than 2 % of m v in the node velocities towards the
+  plane;
+* ``forecast`` (``--end-rule forecast``): less than 0.1 % of m v will still land before the
+  time limit, forecast from the state (hailfem/fem/free_flight): the pieces of intact ice
+  fly as rigid bodies, turning as they go, and loose nodes fly straight.
 
-The real storm's stones (``validation/mesh_scatter``: 13-24 mm at 1.3-5.5 m/s normal and
-18-20 m/s along a tilted panel) crack, and their pieces strike the panel again as they slide
-and turn.  They run at k = 6 with the default and followed to their time limit (3 g1/v_n),
-against the same 0.2 %.
+Node momentum says nothing about what will land: a stone that spins as it leaves moves half
+its nodes towards the plane and never returns, and a cracked stone sliding along a tilted
+panel turns its pieces down onto it again while most nodes move away.
+
+Each stone runs three times on the same mesh: with each rule and followed to its time
+limit (3 g1 / v_n; the quiet time made longer than the run), the run that follows the pile
+to rest.  Targets: the normal and tangential impulses within 0.2 % of the run to the time
+limit (issue 17), the filtered and 1 us-mean peaks unchanged, and a stone that spins away
+not followed long after its last strike.
+
+The stones: eight field and test classes at k = 20, and the real storm's stones
+(``validation/mesh_scatter``: 13-24 mm at 1.3-5.5 m/s normal and 18-20 m/s along a panel
+tilted 30 deg; they crack, and their pieces strike the panel again as they slide and turn)
+at k = 6, where one run to its time limit costs up to 30 s (at k = 20: 10 min).
 
     python validation/end_of_load/run.py [--quick]
 """
@@ -29,92 +36,41 @@ from pathlib import Path
 import numpy as np
 
 from hailfem.fem import SolverSettings
-from hailfem.fem.monitors import Monitor
 from hailfem.stone import simulate_stone, stone_spec
 from hailfem.validation import Check, finish, markdown_table, script_main
 
 HERE = Path(__file__).resolve().parent
 
-# name: g1 mm, g2 mm, tilt deg, normal speed m/s, tangential speed m/s
+# name: g1 mm, g2 mm, tilt deg, normal speed m/s, tangential speed m/s, its angle deg
 STONES = {
-    "sphere 12 mm, 100 m/s (normal)": (12.0, 0.0, 0.0, 100.0, 0.0),
-    "Tippmann ball 50.8 mm, 60.6 m/s": (50.8, 0.0, 0.0, 60.6, 0.0),
-    "stone 22 mm, g2 6 mm, tilt 25 deg, 80 m/s": (22.0, 6.0, 25.0, 80.0, 0.0),
-    "stone 20 mm, g2 4 mm, tilt 30 deg, 20 m/s": (20.0, 4.0, 30.0, 20.0, 0.0),
-    "oblique 20 mm, g2 6 mm, tilt 60 deg, 30 + 25 m/s": (20.0, 6.0, 60.0, 30.0, 25.0),
-    "oblique 22 mm, g2 6 mm, tilt 25 deg, 20 + 20 m/s": (22.0, 6.0, 25.0, 20.0, 20.0),
-    "oblique 13 mm, g2 3 mm, tilt 45 deg, 5 + 15 m/s": (13.0, 3.0, 45.0, 5.0, 15.0),
-    "grazing sphere 13 mm, 0.85 + 17.7 m/s": (13.0, 0.0, 0.0, 0.85, 17.7),
+    "sphere 12 mm, 100 m/s (normal)": (12.0, 0.0, 0.0, 100.0, 0.0, 0.0),
+    "Tippmann ball 50.8 mm, 60.6 m/s": (50.8, 0.0, 0.0, 60.6, 0.0, 0.0),
+    "stone 22 mm, g2 6 mm, tilt 25 deg, 80 m/s": (22.0, 6.0, 25.0, 80.0, 0.0, 0.0),
+    "stone 20 mm, g2 4 mm, tilt 30 deg, 20 m/s": (20.0, 4.0, 30.0, 20.0, 0.0, 0.0),
+    "oblique 20 mm, g2 6 mm, tilt 60 deg, 30 + 25 m/s": (20.0, 6.0, 60.0, 30.0, 25.0, 0.0),
+    "oblique 22 mm, g2 6 mm, tilt 25 deg, 20 + 20 m/s": (22.0, 6.0, 25.0, 20.0, 20.0, 0.0),
+    "oblique 13 mm, g2 3 mm, tilt 45 deg, 5 + 15 m/s": (13.0, 3.0, 45.0, 5.0, 15.0, 0.0),
+    "grazing sphere 13 mm, 0.85 + 17.7 m/s": (13.0, 0.0, 0.0, 0.85, 17.7, 0.0),
 }
-QUICK = ["grazing sphere 13 mm, 0.85 + 17.7 m/s", "sphere 12 mm, 100 m/s (normal)"]
-# the real storm's stones (validation/mesh_scatter: g1, g2 mm, tilt deg, normal and
-# tangential speed m/s, tangential angle deg): they crack and their pieces chatter along the
-# panel; at k = 6 (one run to the time limit of 3 g1/v_n costs up to 30 s here, at k = 20
-# 10 min), the default against the same run followed to its time limit
+STONES_K = 20.0
 REAL_STORM_K = 6.0
+# the tests: a spinning real-storm stone (the default rule follows it to its time limit)
+# and a normal impact
+QUICK = {
+    "real storm 13.8 mm, 1.3 + 18.1 m/s": REAL_STORM_K,
+    "sphere 12 mm, 100 m/s (normal)": 8.0,
+}
 IMPULSE_TOL = 0.002  # issue 17: the impulse within 0.2 % of the run that follows the pile
 PEAK_TOL = 1e-6  # the same steps up to the peak: equal to rounding
+MODES = ("default", "forecast", "to the time limit")
+FORECAST = {"end_rule": "forecast"}
+# a quiet time longer than any run: the time limit ends it
+SETTINGS = {"default": {}, "forecast": FORECAST, "to the time limit": {"quiet_time_factor": 1e4}}
 
 
-class QuietAtNormalSpeed(Monitor):
-    """The rule before issue 17: force zero for 5 % of g1 / v_n (at least 10 us) and less
-    than 2 % of m v still moving down."""
-
-    def __init__(self, quiet: float):
-        self.quiet = quiet
-        self.zero_since = None
-
-    def check(self, run):
-        st = run.state
-        if run.first_contact is None:
-            return None
-        if abs(run.last_force) > 1e-3 * run.body.full_mass * run.speed / run.time_scale:
-            self.zero_since = None
-            return None
-        if self.zero_since is None:
-            self.zero_since = st.time
-        if st.time - self.zero_since < self.quiet:
-            return None
-        above = st.x[:, 2] > 0.0
-        if (
-            float(np.sum(st.m[above] * np.minimum(st.v[above, 2], 0.0)))
-            < -0.02 * float(st.m.sum()) * run.speed
-        ):
-            return None
-        return "quiet time at the normal speed (before issue 17)"
-
-
-def _one(stone, k: float, long: bool) -> dict:
-    g1, g2, tilt, vn, vt = stone
-    # the default's quiet time made longer than any run: the monitor ends it
-    settings = SolverSettings.of(quiet_time_factor=10.0) if long else SolverSettings()
-    spec = stone_spec(
-        g1 * 1e-3, g2 * 1e-3, np.radians(tilt), vn, vt, size_factor=k, settings=settings
-    )
-    quiet = max(0.05 * spec.g1 / vn, 10e-6)
-    t0 = time.perf_counter()
-    r = simulate_stone(spec, monitors=[QuietAtNormalSpeed(quiet)] if long else [])
-    s = r.summary
-    return {
-        "peak_filtered_kN": s.peak_force_kN[r.impact.filter_name],
-        "peak_mean1us_kN": s.peak_force_kN["mean1us"],
-        "impulse_Ns": s.impulse_Ns,
-        "tangential_impulse_Ns": float(np.hypot(*s.tangential_impulse_Ns)),
-        "impulse_over_momentum": s.impulse_over_momentum,
-        "simulated_ms": s.simulated_time_ms,
-        "steps": s.steps,
-        "solver_s": s.solver_time_s,
-        "wall_s": time.perf_counter() - t0,
-        "end_reason": s.end_reason,
-        "symmetry": r.spec.model_symmetry,
-        "n_elements": s.n_elements,
-    }
-
-
-def _to_time_limit(stone, k: float, to_limit: bool) -> dict:
-    """A real-storm stone with the default end, or followed to its time limit."""
+def _run(stone, k: float, mode: str) -> dict:
     g1, g2, tilt, vn, vt, angle = stone
-    settings = SolverSettings.of(quiet_time_factor=10.0) if to_limit else SolverSettings()
+    settings = SolverSettings.of(**SETTINGS[mode])
     spec = stone_spec(
         g1 * 1e-3,
         g2 * 1e-3,
@@ -125,144 +81,174 @@ def _to_time_limit(stone, k: float, to_limit: bool) -> dict:
         size_factor=k,
         settings=settings,
     )
+    t0 = time.perf_counter()
     r = simulate_stone(spec)
     s = r.summary
+    t, f = r.impact.time_raw, r.impact.force_raw
+    strikes = np.nonzero(np.abs(f) > 1e-3 * np.abs(f).max(initial=0.0))[0]
     return {
+        "peak_filtered_kN": s.peak_force_kN[r.impact.filter_name],
+        "peak_mean1us_kN": s.peak_force_kN["mean1us"],
         "impulse_Ns": s.impulse_Ns,
         "tangential_impulse_Ns": float(np.hypot(*s.tangential_impulse_Ns)),
-        "peak_filtered_kN": s.peak_force_kN[r.impact.filter_name],
+        "impulse_over_momentum": s.impulse_over_momentum,
         "simulated_ms": s.simulated_time_ms,
+        "last_strike_ms": float(t[strikes[-1]]) * 1e3 if len(strikes) else 0.0,
+        "steps": s.steps,
         "solver_s": s.solver_time_s,
+        "wall_s": time.perf_counter() - t0,
         "end_reason": s.end_reason,
+        "symmetry": r.spec.model_symmetry,
+        "n_elements": s.n_elements,
     }
 
 
-def evaluate(res: dict, check: Check) -> None:
-    for name, run in res.get("real_storm", {}).items():
-        new, old = run["default"], run["to the time limit"]
-        for what, key in (("normal", "impulse_Ns"), ("tangential", "tangential_impulse_Ns")):
-            d = new[key] / old[key] - 1.0
-            check(
-                f"{name} (k = {res['real_storm_k']:g}): {what} impulse against the run followed "
-                "to its time limit",
-                abs(d) <= IMPULSE_TOL,
-                f"{d:+.3%} ({new['simulated_ms']:.2f} against {old['simulated_ms']:.2f} ms)",
-                f"within {IMPULSE_TOL:.1%}",
-                reason="issue 17's bound against the run that follows the pile: the real "
-                "storm's pieces strike again after the quiet time",
-            )
-    for name, run in res["stones"].items():
-        new, old = run["default"], run["before"]
-        if name.endswith("(normal)"):
-            same = all(new[q] == old[q] for q in ("impulse_Ns", "steps", "peak_filtered_kN"))
-            check(
-                f"{name}: the same run as before",
-                same,
-                [new["steps"], old["steps"], new["impulse_Ns"], old["impulse_Ns"]],
-                "bit-identical",
-                reason="|v| = v_n: the quiet time did not change, nor may the result",
-                kind="conservation",
-            )
-            continue
-        d_imp = new["impulse_Ns"] / old["impulse_Ns"] - 1.0
-        check(
-            f"{name}: normal impulse against the rule before",
-            abs(d_imp) <= IMPULSE_TOL,
-            f"{d_imp:+.4%} ({new['simulated_ms']:.3f} against {old['simulated_ms']:.3f} ms)",
+SCOPE = {"default": "default", "forecast": FORECAST}
+SPINS_AWAY = "real storm 13.8 mm, 1.3 + 18.1 m/s"
+
+
+def _impulse_checks(check: Check, name: str, k: float, run: dict, mode: str) -> list[str]:
+    """The 0.2 % checks of one rule on one stone; returns its misses."""
+    limit, new, misses = run["to the time limit"], run[mode], []
+    for what, key in (("normal", "impulse_Ns"), ("tangential", "tangential_impulse_Ns")):
+        if key == "tangential_impulse_Ns" and not limit[key] > 1e-3 * limit["impulse_Ns"]:
+            continue  # no friction impulse to speak of
+        d = new[key] / limit[key] - 1.0
+        ok = check(
+            f"{name} (k = {k:g}), {mode}: {what} impulse against the run followed to "
+            "its time limit",
+            abs(d) <= IMPULSE_TOL,
+            f"{d:+.4%} ({new['simulated_ms']:.3f} against {limit['simulated_ms']:.3f} ms)",
             f"within {IMPULSE_TOL:.1%}",
-            reason="issue 17's bound: ending when the load is done may lose at most 0.2 % "
-            "of the impulse of the run that follows the pile",
+            scope=SCOPE[mode],
+            reason="issue 17's bound: ending when the load is done may lose at most 0.2 % of "
+            "the impulse of the run that follows the pile (the forecast's 0.1 % of m v that "
+            "may still land gives back at most twice that)",
         )
-        if old["tangential_impulse_Ns"] > 1e-3 * old["impulse_Ns"]:
-            d_t = new["tangential_impulse_Ns"] / old["tangential_impulse_Ns"] - 1.0
+        if not ok:
+            misses.append(f"{name}, {what}: {d:+.3%}")
+    for key in ("peak_filtered_kN", "peak_mean1us_kN"):
+        d = new[key] / limit[key] - 1.0
+        check(
+            f"{name} (k = {k:g}), {mode}: "
+            f"{key.removeprefix('peak_').removesuffix('_kN')} peak unchanged",
+            abs(d) <= PEAK_TOL,
+            f"{d:+.2e}",
+            f"within {PEAK_TOL:g}",
+            scope=SCOPE[mode],
+            reason="the two runs take the same steps up to the peak: a different peak means "
+            "the end rule reached into the load",
+            kind="conservation",
+        )
+    return misses
+
+
+def evaluate(res: dict, check: Check) -> None:
+    groups = [(res["stones"], res["size_factor"]), (res["real_storm"], res["real_storm_k"])]
+    misses = {"default": [], "forecast": []}
+    for runs, k in groups:
+        for name, run in runs.items():
+            for mode in misses:
+                misses[mode] += _impulse_checks(check, name, k, run, mode)
+    if "quick_k" not in res:  # the stones whose pieces strike again run in the full study
+        check(
+            "the 0.2 % impulse bound rules out the momentum rule (the default)",
+            bool(misses["default"]),
+            "; ".join(misses["default"]) or "it passes on every stone",
+            "fails on at least one stone",
+            scope=FORECAST,
+            reason="a check counts as evidence only if a rule it should rule out fails it: "
+            "node momentum ends the runs of cracked stones whose pieces strike again",
+            kind="evidence",
+        )
+    if SPINS_AWAY in res["real_storm"]:
+        run = res["real_storm"][SPINS_AWAY]
+        after = {m: run[m]["simulated_ms"] - run[m]["last_strike_ms"] for m in MODES}
+        limit = run["to the time limit"]["simulated_ms"]
+        for mode in ("default", "forecast"):
             check(
-                f"{name}: tangential impulse against the rule before",
-                abs(d_t) <= IMPULSE_TOL,
-                f"{d_t:+.4%}",
-                f"within {IMPULSE_TOL:.1%}",
-                reason="the friction impulse is bounded by the normal one: the same 0.2 %",
+                f"a stone that spins away ({SPINS_AWAY}, k = {res['real_storm_k']:g}), "
+                f"{mode}: followed after its last strike",
+                after[mode] <= 0.01 * limit,
+                f"{after[mode]:.3f} ms after a strike at {run[mode]['last_strike_ms']:.3f} ms "
+                f"(time limit {limit:.2f} ms)",
+                "<= 1 % of the time limit",
+                scope=SCOPE[mode],
+                reason="issue 17: end the run when the load is done; once the pieces leave "
+                "for good there is nothing left to compute, and the rule's own wait is one "
+                "quiet time (here 0.04 ms, 0.1 % of the limit) and a forecast",
             )
-        for key in ("peak_filtered_kN", "peak_mean1us_kN"):
-            d = new[key] / old[key] - 1.0
-            check(
-                f"{name}: {key.removeprefix('peak_').removesuffix('_kN')} peak unchanged",
-                abs(d) <= PEAK_TOL,
-                f"{d:+.2e}",
-                f"within {PEAK_TOL:g}",
-                reason="the two runs take the same steps up to the peak: a different peak "
-                "means the end rule reached into the load",
-                kind="conservation",
-            )
+
+
+def _rows(runs: dict, k: float) -> list[list]:
+    rows = []
+    for name, run in runs.items():
+        d, f, lim = run["default"], run["forecast"], run["to the time limit"]
+        rows.append(
+            [
+                f"{name} (k = {k:g})",
+                f"{lim['last_strike_ms']:.3f}",
+                f"{d['simulated_ms']:.3f} / {f['simulated_ms']:.3f} / {lim['simulated_ms']:.3f}",
+                f"{d['solver_s']:.2f} / {f['solver_s']:.2f} / {lim['solver_s']:.2f}",
+                f"{d['impulse_Ns'] / lim['impulse_Ns'] - 1:+.4%}",
+                f"{f['impulse_Ns'] / lim['impulse_Ns'] - 1:+.4%}",
+                f"{f['peak_filtered_kN'] / lim['peak_filtered_kN'] - 1:+.1e}",
+                f["end_reason"],
+            ]
+        )
+    return rows
 
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="two stones at k = 8 (the tests)")
+    ap.add_argument("--quick", action="store_true", help="two stones (the tests)")
     a = ap.parse_args(argv)
     check = Check("end_of_load", scope="solver", kind="target")
-    k = 8.0 if a.quick else 20.0
-    names = QUICK if a.quick else list(STONES)
-    _one(STONES[QUICK[1]], 6.0, long=False)  # compile the kernels outside the timings
-    res = {"size_factor": k, "stones": {}}
-    for name in names:
-        res["stones"][name] = {
-            "default": _one(STONES[name], k, long=False),
-            "before": _one(STONES[name], k, long=True),
-        }
-    if not a.quick:
-        from hailfem.validation import study_module
+    from hailfem.validation import study_module
 
-        storm = study_module("mesh_scatter").REAL_STORM
-        res["real_storm_k"] = REAL_STORM_K
-        res["real_storm"] = {
-            name: {
-                "default": _to_time_limit(stone, REAL_STORM_K, False),
-                "to the time limit": _to_time_limit(stone, REAL_STORM_K, True),
-            }
-            for name, stone in storm.items()
-        }
+    storm = study_module("mesh_scatter").REAL_STORM
+    _run(STONES["sphere 12 mm, 100 m/s (normal)"], 6.0, "default")  # compile outside timings
+    res = {"size_factor": STONES_K, "stones": {}, "real_storm_k": REAL_STORM_K, "real_storm": {}}
+    if a.quick:
+        plan = [("real_storm", n, storm[n], k) for n, k in QUICK.items() if n in storm]
+        plan += [("stones", n, STONES[n], k) for n, k in QUICK.items() if n in STONES]
+        res["quick_k"] = dict(QUICK)
+    else:
+        plan = [("stones", n, s, STONES_K) for n, s in STONES.items()]
+        plan += [("real_storm", n, s, REAL_STORM_K) for n, s in storm.items()]
+    for group, name, stone, k in plan:
+        res[group][name] = {mode: _run(stone, k, mode) for mode in MODES}
     evaluate(res, check)
-    rows = []
-    for name, run in res["stones"].items():
-        new, old = run["default"], run["before"]
-        rows.append(
-            [
-                name,
-                f"{new['simulated_ms']:.3f} / {old['simulated_ms']:.3f}",
-                f"{new['solver_s']:.2f} / {old['solver_s']:.2f}",
-                f"{new['impulse_Ns'] / old['impulse_Ns'] - 1:+.4%}",
-                f"{new['peak_filtered_kN'] / old['peak_filtered_kN'] - 1:+.1e}",
-                new["end_reason"],
-            ]
-        )
-    for name, run in res.get("real_storm", {}).items():
-        new, old = run["default"], run["to the time limit"]
-        rows.append(
-            [
-                f"{name} (k = {REAL_STORM_K:g}; before: to its time limit)",
-                f"{new['simulated_ms']:.3f} / {old['simulated_ms']:.3f}",
-                f"{new['solver_s']:.2f} / {old['solver_s']:.2f}",
-                f"{new['impulse_Ns'] / old['impulse_Ns'] - 1:+.4%}",
-                f"{new['peak_filtered_kN'] / old['peak_filtered_kN'] - 1:+.1e}",
-                new["end_reason"],
-            ]
-        )
+    rows = _rows(res["stones"], res["size_factor"] if not a.quick else 8.0)
+    rows += _rows(res["real_storm"], REAL_STORM_K)
+    totals = {
+        m: sum(r[m]["solver_s"] for g in ("stones", "real_storm") for r in res[g].values())
+        for m in MODES
+    }
     report = (
-        f"# End of the load (k = {k:g})\n\n"
-        "Default quiet time (g1/|v|) against the one it replaced (g1/v_n), same mesh; "
-        "`python validation/end_of_load/run.py`.\n\n"
+        "# End of the load\n\n"
+        "The default end rule (node momentum below 2 % of m v), `--end-rule forecast` (less "
+        "than 0.1 % of m v will still land) and the same run followed to its time limit, "
+        "same mesh; "
+        "`python validation/end_of_load/run.py`. Impulse changes are against the run to the "
+        "time limit.\n\n"
         + markdown_table(
             [
                 "stone",
-                "simulated ms (default / before)",
-                "solver s (default / before)",
-                "impulse change",
-                "filtered peak change",
-                "default ended by",
+                "last strike ms",
+                "simulated ms (default / forecast / limit)",
+                "solver s (default / forecast / limit)",
+                "impulse, default",
+                "impulse, forecast",
+                "filtered peak, forecast",
+                "forecast ended by",
             ],
             rows,
         )
+        + f"\n\nSolver time over all stones: default {totals['default']:.1f} s, forecast "
+        f"{totals['forecast']:.1f} s, to the time limit {totals['to the time limit']:.1f} s.\n"
     )
+    res["solver_s_total"] = totals
     print(report)
     if a.quick:
         check.assert_all()
