@@ -58,19 +58,49 @@ def test_a_spinning_sphere_that_leaves_lands_nothing():
     assert got == 0.0
 
 
-def _first_strike(x, m, zc_speed, spin_y, margin, t_max):
-    """Reference: the first time a node of the rigid body turning about y (a principal
-    axis: steady spin) comes within ``margin`` of the plane while approaching it."""
-    xc = (m @ x) / m.sum()
+def _first_strike(x, v, m, margin, t_max, n=40_000, steady=False):
+    """Reference: the first sampled time a node of the rigid motion comes within ``margin``
+    of the plane while approaching it, and its normal speed.  The rotation is integrated
+    from Euler's equations (``dR/dt = [w] R``, ``w = R I0^-1 R^T L``) to 1e-11; ``steady``
+    holds the initial spin instead (wrong for a spin off a principal axis)."""
+    from scipy.integrate import solve_ivp
+    from scipy.spatial.transform import Rotation
+
+    mass = m.sum()
+    xc, vc = (m @ x) / mass, (m @ v) / mass
     r = x - xc
-    for t in np.linspace(0.0, t_max, 400_001):
-        th = spin_y * t
-        rz = -np.sin(th) * r[:, 0] + np.cos(th) * r[:, 2]
-        rx = np.cos(th) * r[:, 0] + np.sin(th) * r[:, 2]
-        z = xc[2] + zc_speed * t + rz
+    inertia = np.eye(3) * np.einsum("i,ij,ij->", m, r, r) - np.einsum("i,ij,ik->jk", m, r, r)
+    ang_mom = np.einsum("i,ij->j", m, np.cross(r, v - vc))
+    inv0 = np.linalg.inv(inertia)
+    times = np.linspace(0.0, t_max, n)
+    if steady:
+        w0 = inv0 @ ang_mom
+        rots = Rotation.from_rotvec(times[:, None] * w0).as_matrix()
+    else:
+
+        def rate(_, y):
+            rot = y.reshape(3, 3)
+            w = rot @ inv0 @ rot.T @ ang_mom
+            skew = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+            return (skew @ rot).ravel()
+
+        sol = solve_ivp(
+            rate,
+            (0.0, t_max),
+            np.eye(3).ravel(),
+            t_eval=times,
+            rtol=1e-11,
+            atol=1e-12,
+            method="DOP853",
+        )
+        rots = sol.y.T.reshape(-1, 3, 3)
+    for t, rot in zip(times, rots, strict=True):
+        rr = r @ rot.T
+        z = xc[2] + vc[2] * t + rr[:, 2]
         near = z < margin
         if near.any():
-            vn = zc_speed - spin_y * rx[near]  # (w x r)_z with w = (0, w_y, 0)
+            w = rot @ inv0 @ rot.T @ ang_mom
+            vn = vc[2] + w[0] * rr[near, 1] - w[1] * rr[near, 0]
             if vn.min() < 0.0:
                 return t, vn.min()
     return None
@@ -87,7 +117,7 @@ def test_a_long_stone_turning_down_strikes_when_rigid_motion_says():
     margin = 0.01 * 2 * a
     forecast = FlightForecast(margin)
     got = forecast(x, v, m, np.zeros(len(m), int), tets, 0.05)
-    ref = _first_strike(x, m, vz, wy, margin, 0.02)
+    ref = _first_strike(x, v, m, margin, 0.02)
     assert ref is not None
     t_ref, vn_ref = ref
     # the forecast samples so that no node moves more than margin / 2 between samples
@@ -97,27 +127,31 @@ def test_a_long_stone_turning_down_strikes_when_rigid_motion_says():
     assert forecast(x, v, m, np.zeros(len(m), int), tets, 0.5 * t_ref) == 0.0
 
 
-def test_a_mirror_model_forecasts_its_share_of_the_whole():
-    """The half of a stone turning about the normal of its mirror plane lands half of what
-    the whole stone lands (the half is reflected before the forecast)."""
+def test_a_mirror_model_is_forecast_as_the_whole_stone():
+    """A stone cut across its long axis by the mirror plane, rising without a spin but
+    bending (its ends move faster than its middle: symmetric, not rigid).  The whole stone
+    lands nothing; the half alone would seem to turn its cut face down and strike, so the
+    half is reflected before the forecast and lands nothing either."""
     a, c = 7e-3, 4.6e-3
-    x, tets, m = _ellipsoid(4.6e-3, a, c)  # long axis along y: it turns down about x
+    x, tets, m = _ellipsoid(a, 4.6e-3, c)
     x[:, 2] += c + 0.5e-3
-    v = _rigid(x, np.array([0.0, 5.0, 0.05]), np.array([100.0, 0.0, 0.0]))
+    v = np.zeros_like(x)
+    v[:, 1] = 5.0
+    v[:, 2] = 0.05 + 1e5 * (x[:, 0] ** 2 - np.average(x[:, 0] ** 2, weights=m))
     margin = 0.01 * 2 * a
-    whole = arriving_momentum(x, v, m, np.zeros(len(m), int), tets, 0.05, margin)
-    assert whole > 0.0
+    free = np.zeros(len(m), int)
+    assert arriving_momentum(x, v, m, free, tets, 0.05, margin) == 0.0
     keep = x[:, 0] >= -1e-12
     on_plane = np.abs(x[:, 0]) < 1e-12
     index = -np.ones(len(x), int)
     index[keep] = np.arange(keep.sum())
     half_tets = index[tets[np.all(keep[tets], axis=1)]]
     m_half = m[keep] * np.where(on_plane[keep], 0.5, 1.0)
-    fix = np.where(on_plane[keep], FIX_X, 0)
-    v_half = v[keep].copy()
-    v_half[on_plane[keep], 0] = 0.0
-    half = arriving_momentum(x[keep], v_half, m_half, fix, half_tets, 0.05, margin)
-    assert half == pytest.approx(0.5 * whole, rel=0.02)
+    xh, vh = x[keep], v[keep]
+    mirror = np.where(on_plane[keep], FIX_X, 0)
+    alone = arriving_momentum(xh, vh, m_half, np.zeros(len(xh), int), half_tets, 0.05, margin)
+    assert alone > 0.0  # the model the reflection rules out
+    assert arriving_momentum(xh, vh, m_half, mirror, half_tets, 0.05, margin) == 0.0
 
 
 def test_a_loose_node_counts_if_it_lands_within_the_horizon():
@@ -163,3 +197,54 @@ def test_the_forecast_follows_pieces_that_strike_again():
     assert abs(forecast.impulse_Ns / limit.impulse_Ns - 1.0) <= 0.002
     assert forecast.simulated_time_ms < 0.9 * limit.simulated_time_ms
     assert abs(momentum.impulse_Ns / limit.impulse_Ns - 1.0) > 0.002
+
+
+def test_a_tumbling_stone_strikes_when_eulers_equations_say():
+    """Three unequal axes and a spin off every principal axis: the spin axis wanders
+    (torque-free precession), and the forecast follows it, not the initial spin."""
+    a, b, c = 7e-3, 5.5e-3, 4e-3
+    x, tets, m = _ellipsoid(a, b, c)
+    x[:, 2] += c + 0.5e-3
+    v = _rigid(x, np.array([10.0, 0.0, 0.2]), np.array([60.0, 150.0, 90.0]))
+    margin = 0.01 * 2 * a
+    forecast = FlightForecast(margin)
+    got = forecast(x, v, m, np.zeros(len(m), int), tets, 0.05)
+    t_ref, vn_ref = _first_strike(x, v, m, margin, 0.03)
+    t_steady, _ = _first_strike(x, v, m, margin, 0.03, steady=True)
+    tol = 0.5 * margin / abs(vn_ref)
+    # the steady spin is a model this test rules out
+    assert abs(t_steady - t_ref) > 2 * tol
+    assert forecast.last_strike == pytest.approx(t_ref, abs=tol)
+    assert got == pytest.approx(m.sum() * abs(vn_ref), rel=0.25)
+
+
+def test_a_stone_that_leaves_now_is_followed_until_it_turns_down():
+    """Within the margin but moving away at first (every node near the plane separates),
+    the stone turns its long axis down later: that strike counts."""
+    a, c = 7e-3, 4.6e-3
+    x, tets, m = _ellipsoid(a, 4.6e-3, c)
+    x[:, 2] += c + 0.05e-3
+    v = _rigid(x, np.array([19.0, 0.0, 0.4]), np.array([0.0, 300.0, 0.0]))
+    margin = 0.01 * 2 * a
+    near = x[:, 2] < margin
+    assert near.any() and np.all(v[near, 2] > 0.0)
+    forecast = FlightForecast(margin)
+    got = forecast(x, v, m, np.zeros(len(m), int), tets, 0.05)
+    t_ref, vn_ref = _first_strike(x, v, m, margin, 0.05)
+    assert t_ref > 1e-3
+    assert forecast.last_strike == pytest.approx(t_ref, abs=0.5 * margin / abs(vn_ref))
+    assert got > 0.0
+
+
+@pytest.mark.parametrize(
+    "settings, named",
+    [({"gravity": 9.81}, "9.81 m/s^2"), ({"contact": "panel"}, "--contact panel")],
+)
+def test_the_forecast_refuses_a_target_it_does_not_know(settings, named):
+    """It flies the pieces without gravity onto the fixed plane z = 0."""
+    from hailfem.errors import UsageError
+    from hailfem.fem.settings import SolverSettings
+
+    with pytest.raises(UsageError, match=named.replace("^", r"\^")):
+        SolverSettings.of(end_rule="forecast", **settings)
+    SolverSettings.of(**settings)  # the default rule takes either

@@ -9,9 +9,11 @@ rebounds slowly can turn its long axis down and strike again.  Nodes joined by n
 element (crushed ice that carries no tension, eroded particles) fly straight.
 
 :func:`arriving_momentum` sums what will still land: ``M |v_n|`` of each piece at its
-predicted strike (``v_n`` the normal speed of its lowest point there) and ``m |v_z|`` of
-each loose node moving towards the plane.  A mirror model is completed by reflection
-before the prediction, so a piece cut by a mirror plane turns as the whole piece does.
+first predicted strike (``v_n`` the fastest approach among its nodes within the margin
+there) and ``m |v_z|`` of each loose node that lands within the horizon.  The target is
+the fixed plane z = 0 without gravity (the settings refuse the forecast otherwise).  A
+mirror model is completed by reflection before the prediction, so a piece cut by a mirror
+plane turns as the whole piece does.
 """
 
 from __future__ import annotations
@@ -71,12 +73,22 @@ def _rotation(w: np.ndarray) -> np.ndarray:
     return np.eye(3) + np.sin(angle) * kx + (1.0 - np.cos(angle)) * kx @ kx
 
 
+# a sample turns the piece by at most this (rad), so that the spin, held over the step, stays
+# close to the torque-free motion of an asymmetric piece; and a forecast gives up (counting a
+# strike: the run goes on) after this many samples
+_MAX_TURN = 0.05
+_MAX_SAMPLES = 100_000
+
+
 def _strike(x, v, m, margin: float, horizon: float):
     """First strike of one rigid piece within ``horizon`` (s): ``(t, v_n)`` or ``None``.
 
     The piece is clear for good once its centre is higher than its farthest node is from
-    the centre plus ``margin``; before that its lowest node is followed at sampled times,
-    close enough that no node moves more than ``margin / 2`` between samples.
+    the centre plus ``margin``.  Before that it is followed at sampled times: a step ends
+    before the lowest node could close its gap to the margin, and within the margin no node
+    moves more than ``margin / 2`` towards the plane between samples.  A strike is a node
+    within the margin moving towards the plane; ``v_n`` is the most negative normal speed of
+    those nodes at that sample (an unresolvable motion counts as a strike at ``-inf``).
     """
     mass = m.sum()
     xc = (m @ x) / mass
@@ -95,11 +107,13 @@ def _strike(x, v, m, margin: float, horizon: float):
         return None
     rot = np.eye(3)
     t = 0.0
-    while True:
+    for _ in range(_MAX_SAMPLES):
         w = rot @ inv_inertia @ rot.T @ ang_mom
         rr = r @ rot.T
         z = xc[2] + vc[2] * t + rr[:, 2]
         z_low = float(z.min())
+        if not np.isfinite(z_low) or not np.all(np.isfinite(w)):
+            return t, -np.inf
         near = z < margin
         if near.any():
             # (w x r)_z of the nodes near the plane: a strike only where they approach it
@@ -108,12 +122,14 @@ def _strike(x, v, m, margin: float, horizon: float):
                 return t, float(v_n.min())
         if t >= horizon:
             return None
-        speed = abs(vc[2]) + float(np.linalg.norm(w)) * reach
+        spin = float(np.linalg.norm(w))
+        speed = abs(vc[2]) + spin * reach
         # no node can reach the plane before its lowest one has closed its gap
         dt = max(0.5 * margin, z_low - margin) / max(speed, 1e-300)
-        dt = min(dt, horizon - t)
+        dt = min(dt, _MAX_TURN / max(spin, 1e-300), horizon - t)
         rot = _rotation(w * dt) @ rot
         t += dt
+    return t, -speed
 
 
 class FlightForecast:
@@ -156,8 +172,10 @@ def arriving_momentum(
     falling[falling] = x[falling, 2] <= -v[falling, 2] * horizon
     total = float(np.sum(m[falling] * -v[falling, 2]))
     earliest = None
+    order = np.argsort(labels, kind="stable")
+    starts = np.searchsorted(labels[order], np.arange(n + 1))
     for p in range(n):
-        sel = labels == p
+        sel = order[starts[p] : starts[p + 1]]
         mirrors = int(np.bitwise_or.reduce(fix[sel])) & (FIX_X | FIX_Y)
         copies = 1 << bin(mirrors).count("1")
         xp, vp, mp = _mirrored(x[sel], v[sel], m[sel], mirrors)

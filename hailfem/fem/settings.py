@@ -112,7 +112,8 @@ class RunOptions:
         cli="--quiet-time-factor",
         help="end once the force has been zero for this multiple of g1/|v|, the stone's "
         "crossing time at its own speed (at least 10 output intervals) and the load is "
-        "done (--end-rule); above --end-time-factor every run goes to its time limit",
+        "done (--end-rule); above --end-time-factor times |v|/v_n every run goes to its time "
+        "limit",
     )
     end_rule: str = option(
         "momentum",
@@ -131,9 +132,9 @@ class RunOptions:
         cli="--arriving-momentum",
         help="with --end-rule forecast, a quiet run ends when the momentum that will still "
         "land on the plane before the time limit (its pieces flying as rigid bodies, loose "
-        "particles straight) is below this fraction of m v; a strike gives back at most "
-        "twice what it brings, so the impulse the run leaves out is at most twice this "
-        "fraction of m v",
+        "particles straight) is below this fraction of m v; a rigid piece's strike gives "
+        "back at most twice the normal momentum it brings, so the normal impulse of the "
+        "strikes the forecast sees is at most twice this fraction of m v",
     )
     energy_limit: float = option(
         0.05,
@@ -154,6 +155,12 @@ class RunOptions:
 
     def __post_init__(self) -> None:
         validate_options(self)
+        if self.end_rule == "forecast" and self.gravity > 0.0:
+            # the forecast flies the pieces without gravity: a rising piece would come back
+            raise UsageError(
+                f"--end-rule forecast needs --gravity 0 (got {self.gravity:g} m/s^2): its "
+                "pieces fly without gravity"
+            )
 
 
 @dataclass(frozen=True)
@@ -223,6 +230,12 @@ class SolverSettings:
         for name, cls in GROUPS.items():
             if not isinstance(getattr(self, name), cls):
                 raise UsageError(f"{name} must be {cls.__name__}")
+        if self.run.end_rule == "forecast" and self.model_name("contact") == "panel":
+            # the forecast knows the fixed plane z = 0, not a panel that moves
+            raise UsageError(
+                "--end-rule forecast works with a rigid target (--contact kinematic or "
+                "penalty), not with --contact panel"
+            )
 
     # --- which models -----------------------------------------------------------------
     def model(self, slot: str) -> models.Model:

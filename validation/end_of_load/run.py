@@ -30,6 +30,7 @@ at k = 6, where one run to its time limit costs up to 30 s (at k = 20: 10 min).
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 
@@ -202,6 +203,12 @@ def _rows(runs: dict, k: float) -> list[list]:
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="two stones (the tests)")
+    ap.add_argument(
+        "--forecast-only",
+        action="store_true",
+        help="rerun only the forecast's runs, keeping the stored default and time-limit runs "
+        "(valid while only hailfem/fem/free_flight.py changed: those runs never call it)",
+    )
     a = ap.parse_args(argv)
     check = Check("end_of_load", scope="solver", kind="target")
     from hailfem.validation import study_module
@@ -209,7 +216,23 @@ def main(argv=None) -> dict:
     storm = study_module("mesh_scatter").REAL_STORM
     _run(STONES["sphere 12 mm, 100 m/s (normal)"], 6.0, "default")  # compile outside timings
     res = {"size_factor": STONES_K, "stones": {}, "real_storm_k": REAL_STORM_K, "real_storm": {}}
-    if a.quick:
+    if a.forecast_only:
+        stored = json.loads((HERE / "results.json").read_text(encoding="utf-8"))
+        res.update({g: stored[g] for g in ("stones", "real_storm")})
+        t0 = time.perf_counter()
+        for group, every in (("stones", STONES), ("real_storm", storm)):
+            k = STONES_K if group == "stones" else REAL_STORM_K
+            for name in res[group]:
+                res[group][name]["forecast"] = _run(every[name], k, "forecast")
+        res["wall_time_s"] = stored["wall_time_s"]
+        res["forecast_rerun"] = {
+            "why": "hailfem/fem/free_flight.py changed after the full run (a sample turns a "
+            "piece by at most 0.05 rad; guards against non-finite and endless forecasts); the "
+            "default and time-limit runs never call it and are kept",
+            "wall_time_s": time.perf_counter() - t0,
+        }
+        plan = []
+    elif a.quick:
         plan = [("real_storm", n, storm[n], k) for n, k in QUICK.items() if n in storm]
         plan += [("stones", n, STONES[n], k) for n, k in QUICK.items() if n in STONES]
         res["quick_k"] = dict(QUICK)
@@ -231,7 +254,14 @@ def main(argv=None) -> dict:
         "than 0.1 % of m v will still land) and the same run followed to its time limit, "
         "same mesh; "
         "`python validation/end_of_load/run.py`. Impulse changes are against the run to the "
-        "time limit.\n\n"
+        "time limit."
+        + (
+            " The forecast's runs were rerun after hailfem/fem/free_flight.py changed "
+            "(`--forecast-only`); the others are those of the full run."
+            if "forecast_rerun" in res
+            else ""
+        )
+        + "\n\n"
         + markdown_table(
             [
                 "stone",
