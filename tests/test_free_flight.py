@@ -36,12 +36,11 @@ def _rigid(x, centre_velocity, spin):
     return centre_velocity + np.cross(spin, x - x.mean(axis=0))
 
 
-def test_pieces_are_the_sets_joined_by_intact_elements():
-    conn = np.array([[0, 1, 2, 3], [2, 3, 4, 5], [6, 7, 8, 9]])
-    n, labels = pieces(11, conn)
-    assert n == 2
-    assert len(set(labels[:6])) == 1 and len(set(labels[6:10])) == 1
-    assert labels[0] != labels[6] and labels[10] == -1
+def test_pieces_are_joined_through_faces_and_hinge_on_nodes_and_edges():
+    conn = np.array([[0, 1, 2, 3], [1, 2, 3, 4], [3, 4, 5, 6], [7, 8, 9, 10], [9, 10, 11, 12]])
+    got = sorted(sorted(g.tolist()) for g in pieces(13, conn))
+    # 0-1 share a face; 2 shares the edge 3-4 with 1; 3 and 4 share the edge 9-10
+    assert got == [[0, 1], [2], [3], [4]]
 
 
 def test_a_spinning_sphere_that_leaves_lands_nothing():

@@ -1,8 +1,9 @@
 """What still reaches the target: the stone's pieces in free flight, predicted as rigid bodies.
 
-Once no force acts, each piece of intact ice (a set of nodes joined by intact elements)
-flies as a rigid body: its centre moves at constant velocity and it turns with constant
-angular momentum (torque-free, Euler's equations).  Whether it strikes the plane again is
+Once no force acts, each piece of intact ice (intact elements joined through shared faces:
+a piece joined to another by a node or an edge only hinges on it) flies as a rigid body:
+its centre moves at constant velocity and it turns with constant angular momentum
+(torque-free, Euler's equations).  Whether it strikes the plane again is
 a question of geometry, not of the momentum its nodes have now: a stone that spins as it
 leaves moves half its nodes towards the plane without ever returning, and a stone that
 rebounds slowly can turn its long axis down and strike again.  Nodes joined by no intact
@@ -27,25 +28,31 @@ from hailfem.fem.body import FIX_X, FIX_Y
 __all__ = ["FlightForecast", "arriving_momentum", "pieces"]
 
 
-def pieces(n_nodes: int, intact_conn: np.ndarray) -> tuple[int, np.ndarray]:
-    """Label the nodes by the piece of intact ice they belong to.
+def pieces(n_nodes: int, intact_conn: np.ndarray) -> list[np.ndarray]:
+    """The pieces of intact ice: sets of intact elements joined through shared faces.
 
-    ``intact_conn`` (E, 4): the intact elements' nodes.  Returns ``(n, labels)``:
-    labels (N,) int, ``-1`` for a node of no intact element.
+    ``intact_conn`` (E, 4): the intact elements' nodes.  Returns one array of element
+    indices (rows of ``intact_conn``) per piece.  Elements that share only a node or an edge
+    hinge on it (a joint without bending stiffness): they are different pieces, and their
+    shared nodes belong to both.
     """
-    labels = np.full(n_nodes, -1, dtype=np.int64)
-    if len(intact_conn) == 0:
-        return 0, labels
-    # a star per element (node 0 to 1, 2, 3) joins its four nodes
-    rows = np.repeat(intact_conn[:, 0], 3)
-    cols = intact_conn[:, 1:].ravel()
-    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), (n_nodes, n_nodes))
-    _, lab = connected_components(graph, directed=False)
-    used = np.zeros(n_nodes, dtype=bool)
-    used[intact_conn.ravel()] = True
-    uniq, dense = np.unique(lab[used], return_inverse=True)
-    labels[used] = dense
-    return len(uniq), labels
+    n_el = len(intact_conn)
+    if n_el == 0:
+        return []
+    faces = np.sort(intact_conn[:, _FACES].reshape(-1, 3), axis=1).astype(np.int64)
+    key = (faces[:, 0] * n_nodes + faces[:, 1]) * n_nodes + faces[:, 2]
+    owner = np.repeat(np.arange(n_el), 4)
+    order = np.argsort(key, kind="stable")
+    twin = np.nonzero(key[order][1:] == key[order][:-1])[0]
+    a, b = owner[order][twin], owner[order][twin + 1]
+    graph = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), (n_el, n_el))
+    n, label = connected_components(graph, directed=False)
+    by_label = np.argsort(label, kind="stable")
+    return np.split(by_label, np.searchsorted(label[by_label], np.arange(1, n)))
+
+
+# the four faces of a tet, as columns of its connectivity
+_FACES = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]])
 
 
 def _mirrored(x: np.ndarray, v: np.ndarray, m: np.ndarray, mirrors: int):
@@ -164,25 +171,28 @@ def arriving_momentum(
     (a mirror model's plane nodes: :data:`FIX_X`, :data:`FIX_Y`); ``intact_conn`` (E, 4) the
     intact elements.  A piece is reflected in the mirror planes it lies on.
     """
-    n, labels = pieces(len(m), intact_conn)
-    loose = labels < 0
+    groups = pieces(len(m), intact_conn)
+    node_sets = [np.unique(intact_conn[g]) for g in groups]
+    # a node shared by pieces (a hinge) counts a share of its mass in each
+    owners = np.zeros(len(m))
+    for nodes in node_sets:
+        owners[nodes] += 1.0
     above = x[:, 2] > 0.0
     # a loose node lands when it has crossed its height, if that is within the horizon
-    falling = loose & above & (v[:, 2] < 0.0)
+    falling = (owners == 0.0) & above & (v[:, 2] < 0.0)
     falling[falling] = x[falling, 2] <= -v[falling, 2] * horizon
     total = float(np.sum(m[falling] * -v[falling, 2]))
     earliest = None
-    order = np.argsort(labels, kind="stable")
-    starts = np.searchsorted(labels[order], np.arange(n + 1))
-    for p in range(n):
-        sel = order[starts[p] : starts[p + 1]]
-        mirrors = int(np.bitwise_or.reduce(fix[sel])) & (FIX_X | FIX_Y)
-        copies = 1 << bin(mirrors).count("1")
-        xp, vp, mp = _mirrored(x[sel], v[sel], m[sel], mirrors)
-        hit = _strike(xp, vp, mp, margin, horizon)
+    for g, nodes in zip(groups, node_sets, strict=True):
+        # reflected in a mirror plane the piece has a face on (three nodes of one element)
+        mirrors = 0
+        for flag in (FIX_X, FIX_Y):
+            if np.any(np.sum((fix[intact_conn[g]] & flag) != 0, axis=1) >= 3):
+                mirrors |= flag
+        hit = _strike(*_mirrored(x[nodes], v[nodes], m[nodes], mirrors), margin, horizon)
         if hit is not None:
             t_hit, v_n = hit
-            total += mp.sum() / copies * max(-v_n, 0.0)
+            total += float(np.sum(m[nodes] / owners[nodes])) * max(-v_n, 0.0)
             earliest = t_hit if earliest is None else min(earliest, t_hit)
     if forecast is not None:
         forecast.last_strike = earliest
