@@ -37,10 +37,20 @@ def _rigid(x, centre_velocity, spin):
 
 
 def test_pieces_are_joined_through_faces_and_hinge_on_nodes_and_edges():
-    conn = np.array([[0, 1, 2, 3], [1, 2, 3, 4], [3, 4, 5, 6], [7, 8, 9, 10], [9, 10, 11, 12]])
-    got = sorted(sorted(g.tolist()) for g in pieces(13, conn))
-    # 0-1 share a face; 2 shares the edge 3-4 with 1; 3 and 4 share the edge 9-10
-    assert got == [[0, 1], [2], [3], [4]]
+    conn = np.array(
+        [
+            [0, 1, 2, 3],
+            [1, 2, 3, 4],
+            [3, 4, 5, 6],
+            [7, 8, 9, 10],
+            [10, 11, 12, 13],
+            [11, 12, 13, 14],
+        ]
+    )
+    got = sorted(sorted(g.tolist()) for g in pieces(15, conn))
+    # 0-1 share a face; 2 shares only the edge 3-4 with 1; 3 shares only the node 10 with 4;
+    # 4-5 share a face
+    assert got == [[0, 1], [2], [3], [4, 5]]
 
 
 def test_a_spinning_sphere_that_leaves_lands_nothing():

@@ -280,7 +280,8 @@ def _end_row() -> str:
     n = len(res["stones"]) + len(res["real_storm"])
     return (
         f"| end of a run | `{SolverSettings().run.end_rule}`: force zero for 5 % of g1/|v| "
-        "and less than 2 % of m v in the node velocities towards the plane | normal and "
+        "(g1/v_n without friction) and less than 2 % of m v in the node velocities towards the "
+        "plane | normal and "
         f"tangential impulses against the same run followed to its time limit, {n} stones: "
         f"default {tally('default')}; `--end-rule forecast` (what will still land, the pieces "
         f"flying as rigid bodies, below 0.1 % of m v) {tally('forecast')}. A stone that spins "

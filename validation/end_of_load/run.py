@@ -226,9 +226,10 @@ def main(argv=None) -> dict:
                 res[group][name]["forecast"] = _run(every[name], k, "forecast")
         res["wall_time_s"] = stored["wall_time_s"]
         res["forecast_rerun"] = {
-            "why": "hailfem/fem/free_flight.py changed after the full run (a sample turns a "
-            "piece by at most 0.05 rad; guards against non-finite and endless forecasts), "
-            "and hailfem/fem/settings.py only gained input checks and help text; the "
+            "why": "hailfem/fem/free_flight.py changed after the full run (pieces joined "
+            "through faces, not nodes; a sample turns a piece by at most 0.05 rad; guards "
+            "against non-finite and endless forecasts), and hailfem/fem/settings.py only "
+            "gained input checks and help text; the "
             "default and time-limit runs never call it and are kept",
             "wall_time_s": time.perf_counter() - t0,
         }
