@@ -276,8 +276,9 @@ def _end_row() -> str:
         for rule in ("default", "forecast")
         if c["check"].startswith("a stone that spins away") and f"), {rule}:" in c["check"]
     }
-    totals = res["solver_s_total"]
-    n = len(res["stones"]) + len(res["real_storm"])
+    runs = [r for g in ("stones", "real_storm") for r in res[g].values()]
+    steps = {rule: sum(r[rule]["steps"] for r in runs) for rule in ("default", "forecast")}
+    n = len(runs)
     return (
         f"| end of a run | `{SolverSettings().run.end_rule}`: force zero for 5 % of g1/|v| "
         "(g1/v_n without friction) and less than 2 % of m v in the node velocities towards the "
@@ -286,9 +287,10 @@ def _end_row() -> str:
         f"default {tally('default')}; `--end-rule forecast` (what will still land, the pieces "
         f"flying as rigid bodies, below 0.1 % of m v) {tally('forecast')}. A stone that spins "
         f"away is followed after its last strike for {spin['default']['value'].split(' after')[0]}"
-        f" by the default, {spin['forecast']['value'].split(' after')[0]} by the forecast; solver "
-        f"time over the {n} stones: default {totals['default']:.0f} s, forecast "
-        f"{totals['forecast']:.0f} s. The default stays until every case has been rerun with "
+        f" by the default, {spin['forecast']['value'].split(' after')[0]} by the forecast; time "
+        f"steps over the {n} stones: default {steps['default']:,}, forecast "
+        f"{steps['forecast']:,} ({steps['forecast'] / steps['default']:.2f} x). The default "
+        "stays until every case has been rerun with "
         "the forecast ([end_of_load](validation/end_of_load/report.md)) |"
     )
 
