@@ -64,6 +64,20 @@ QUICK = {
 IMPULSE_TOL = 0.002  # issue 17: the impulse within 0.2 % of the run that follows the pile
 PEAK_TOL = 1e-6  # the same steps up to the peak: equal to rounding
 MODES = ("default", "forecast", "to the time limit")
+# what changed in this study's checks against its version at 3af1983 (no tolerance changed)
+CHECKS_CHANGED = {
+    "reference": "every stone is compared with the same run followed to its time limit; "
+    "before, the classes were compared with the quiet-time rule before issue 17 and only the "
+    "real-storm stones with their runs to the limit. IMPULSE_TOL (0.2 %) and PEAK_TOL (1e-6) "
+    "are unchanged; the check names now say which end rule they concern",
+    "removed": "'sphere 12 mm, 100 m/s (normal): the same run as before' (bit-identical): it "
+    "compared two quiet-time rules, one of which no longer exists; the normal sphere is held "
+    "to the 0.2 % impulse and 1e-6 peak checks against its run to the time limit instead "
+    "(looser than bit identity; met at +0.0000 %, both runs end by the time limit)",
+    "added": "the forecast's impulse and peak checks; the evidence check that the 0.2 % bound "
+    "rules out the default; the spinning stone followed at most 1 % of its time limit after "
+    "its last strike (one quiet time is 0.1 % of it), for both rules",
+}
 FORECAST = {"end_rule": "forecast"}
 # a quiet time longer than any run: the time limit ends it
 SETTINGS = {"default": {}, "forecast": FORECAST, "to the time limit": {"quiet_time_factor": 1e4}}
@@ -281,6 +295,7 @@ def main(argv=None) -> dict:
         f"{totals['forecast']:.1f} s, to the time limit {totals['to the time limit']:.1f} s.\n"
     )
     res["solver_s_total"] = totals
+    res["checks_changed"] = CHECKS_CHANGED
     print(report)
     if a.quick:
         check.assert_all()
