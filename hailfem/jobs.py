@@ -210,11 +210,13 @@ class StudyResult:
 
     def uses(self) -> tuple[str, ...]:
         """The validation scopes this study's numbers rest on."""
-        from hailfem.report.status import RUN_SCOPES
+        from hailfem.report.status import RUN_SCOPES, speed_scopes
 
+        speeds = (self.statistics.loads or {}).get("normal_speed_m_per_s") or {}
         return (
             *RUN_SCOPES,
             "field",
+            *speed_scopes(speeds.get("min")),
             *(("surrogate",) if self.surrogate is not None else ()),
             *(("plate",) if self.plate is not None else ()),
         )

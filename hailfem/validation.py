@@ -160,7 +160,7 @@ def write_results(folder: Path, results: dict, report: str | None = None) -> Non
 
 
 KINDS = ("target", "evidence", "conservation")
-SCOPES = ("default", "solver", "field", "plate", "surrogate", "speed")
+SCOPES = ("default", "solver", "field", "plate", "surrogate", "speed", "slow")
 
 
 class ValidationFailed(AssertionError):
@@ -182,7 +182,9 @@ class Check:
     same sweep, so passing it says something about the model; ``conservation``: a law or band
     every model passes, reported apart from the headline count) and ``scope`` (what it
     concerns: ``default`` the default configuration, ``solver`` every stone run, ``field``,
-    ``plate``, ``surrogate``, ``speed``, or a dict of solver options, the keyword names of
+    ``plate``, ``surrogate``, ``speed``, ``slow`` the default configuration where a run has
+    a stone slower than :data:`hailfem.report.status.SLOW_NORMAL_SPEED_M_S` normal to the
+    target, or a dict of solver options, the keyword names of
     ``SolverSettings.of``, naming another treatment, e.g. ``{"failure": "erode",
     "failure_delay": 0.0}``).  ``scope``, ``kind`` and ``reason`` given to the constructor are
     the study's defaults.

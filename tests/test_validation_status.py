@@ -19,12 +19,16 @@ from hailfem.fem.settings import SolverSettings
 from hailfem.report.design import validation_html
 from hailfem.report.status import (
     RUN_SCOPES,
+    SLOW_NORMAL_SPEED_M_S,
     build_status,
     missed_targets_line,
+    speed_scopes,
+    stone_uses,
     validation_status,
     validation_summary,
 )
-from hailfem.stone.spec import MeshOptions, StoneModel
+from hailfem.run.field_run import _validation
+from hailfem.stone.spec import MeshOptions, StoneModel, stone_spec
 from hailfem.validation import study_names
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -115,6 +119,63 @@ def test_another_treatment_gets_the_checks_of_that_treatment():
     assert erode["treatment"] == {"failure": "erode", "failure_delay": 0.0}
     assert any("code to code, instantaneous erosion" in x for x in erode["targets_not_met"])
     assert not erode["is_validated"]
+
+
+def _entry(check: str, scope, passed: bool = False, kind: str = "target") -> dict:
+    return {
+        "case": "real_storm_convergence",
+        "check": check,
+        "passed": passed,
+        "value": "+50%",
+        "tolerance": "within 5%",
+        "reason": "a test",
+        "kind": kind,
+        "scope": scope,
+    }
+
+
+def test_a_slow_stone_gets_the_checks_of_slow_stones(monkeypatch):
+    """A run with a stone slower than field_convergence's classes lists the failing checks of
+    the ``slow`` scope (in the default configuration only), a run of fast stones does not."""
+    import hailfem.report.status as status_module
+
+    status = {"entries": [_entry("slow miss", "slow"), _entry("slow pass", "slow", True)]}
+    status["entries"].append(_entry("solver miss", "solver"))
+    monkeypatch.setattr(status_module, "validation_status", lambda: status)
+    assert speed_scopes(SLOW_NORMAL_SPEED_M_S * 0.99) == ("slow",)
+    assert speed_scopes(SLOW_NORMAL_SPEED_M_S) == () == speed_scopes(None)
+    slow = stone_spec(0.0183, 0.0038, 0.69, 3.4, 19.3)
+    fast = stone_spec(0.0183, 0.0038, 0.69, 100.0)
+    eroding = stone_spec(
+        0.0183, 0.0038, 0.69, 3.4, 19.3, settings=SolverSettings.of(failure="erode")
+    )
+    for summary, concerned in (
+        (validation_summary(slow.model, stone_uses(slow)), True),
+        (_validation([fast, slow]), True),
+        (validation_summary(fast.model, stone_uses(fast)), False),
+        (_validation([fast]), False),
+        (validation_summary(eroding.model, stone_uses(eroding)), False),
+    ):
+        missed = summary["targets_not_met"]
+        assert any("solver miss" in line for line in missed)
+        assert any("slow miss" in line for line in missed) == concerned
+        assert not any("slow pass" in line for line in missed)
+        assert summary["slow_targets_not_met"] == int(concerned)
+        line = missed_targets_line(summary) or ""
+        assert ("validation/real_storm_convergence" in line) == concerned
+
+
+@pytest.mark.parametrize("slowest, concerned", [(3.4, True), (100.0, False), (None, False)])
+def test_a_study_concerns_the_slow_checks_by_its_slowest_stone(slowest, concerned):
+    from types import SimpleNamespace
+
+    from hailfem.jobs import StudyResult
+
+    loads = {"normal_speed_m_per_s": {"min": slowest, "max": None, "mean": None}}
+    study = StudyResult(
+        seed=0, model=StoneModel(), runs=[], statistics=SimpleNamespace(loads=loads)
+    )
+    assert ("slow" in study.uses()) == concerned
 
 
 FAILING_STUDY = """

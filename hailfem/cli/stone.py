@@ -92,9 +92,9 @@ def _run(a: argparse.Namespace) -> int:
         f"within {s.max_energy_balance_error:.2%}, {s.wall_time_s:.2f} s wall "
         f"({s.ns_per_element_cycle:.0f} ns per element-cycle); ended: {s.end_reason}"
     )
-    from hailfem.report.status import missed_targets_line, validation_summary
+    from hailfem.report.status import missed_targets_line, stone_uses, validation_summary
 
-    if line := missed_targets_line(validation_summary(spec.model)):
+    if line := missed_targets_line(validation_summary(spec.model, stone_uses(spec))):
         print(line)
     print(
         f"wrote {out}/forces.nc, stones.csv, summary.json, force.png"

@@ -162,7 +162,34 @@ def _mesh_row() -> str:
         "([cost_accuracy](validation/cost_accuracy/report.md)); one run against the same "
         f"stone on other meshes of it (filtered peak, std): {min(std.values()):.1%}-"
         f"{max(std.values()):.1%} over the nine field classes at k = 20 (largest: "
-        f"{worst_class}), {storm_text} ([mesh_scatter](validation/mesh_scatter/report.md)) |"
+        f"{worst_class}), {storm_text} ([mesh_scatter](validation/mesh_scatter/report.md)); "
+        + _slow_text()
+        + " |"
+    )
+
+
+def _slow_text() -> str:
+    """The real storm's slow stones at the default mesh and at the surrogate study's."""
+    from hailfem.report.status import SLOW_NORMAL_SPEED_M_S
+
+    res = _results("real_storm_convergence")
+    stones = [row["stone_g1_g2_mm_tilt_deg_vn_vt_m_s_angle_deg"] for row in res["stones"].values()]
+    default = [
+        row["runs"][str(res["default_k"])]["peak_filtered_kN"] / row["reference"]["filtered"]["kN"]
+        - 1
+        for row in res["stones"].values()
+    ]
+    coarse = list(res["surrogate_mesh_errors"]["filtered"].values())
+    targets = [c for c in res["checks"] if c["kind"] == "target"]
+    return (
+        f"stones slower than {SLOW_NORMAL_SPEED_M_S:g} m/s normal to the target, the real "
+        f"storm's {len(stones)} ({min(s[3] for s in stones):.1f}-{max(s[3] for s in stones):.1f}"
+        f" m/s, sliding at {min(s[4] for s in stones):.0f}-{max(s[4] for s in stones):.0f} m/s): "
+        f"filtered peak against its converged value at k = {res['default_k']} "
+        f"{_pct(min(default))} to {_pct(max(default))} ({sum(c['passed'] for c in targets)} of "
+        f"{len(targets)} peak targets met), at k = {res['surrogate_k']} (the real-storm "
+        f"surrogate study's mesh) {_pct(min(coarse))} to {_pct(max(coarse))} "
+        "([real_storm_convergence](validation/real_storm_convergence/report.md))"
     )
 
 

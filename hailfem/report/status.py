@@ -28,6 +28,8 @@ __all__ = [
     "build_status",
     "configuration_differences",
     "missed_targets_line",
+    "speed_scopes",
+    "stone_uses",
     "treatment_of",
     "validation_status",
     "validation_summary",
@@ -38,6 +40,25 @@ STATUS_FILE = "validation_status.json"
 _FIELDS = ("check", "passed", "value", "tolerance", "reason", "kind", "scope")
 # every stone run concerns these scopes; field runs add "field", studies what they use
 RUN_SCOPES = ("solver", "speed")
+# The slowest normal impact of validation/field_convergence's classes (m/s): where its
+# convergence evidence ends.  A run with a stone slower than this also concerns the "slow"
+# checks, validation/real_storm_convergence's: the only stones measured below it are the real
+# storm's (1.3-5.5 m/s normal, sliding at 18-20 m/s), so a stone at 6-20 m/s, sliding or not,
+# gets their verdicts as the nearest evidence there is, not as a measurement of its own.
+SLOW_NORMAL_SPEED_M_S = 20.0
+
+
+def speed_scopes(slowest_normal_speed: float | None) -> tuple[str, ...]:
+    """``("slow",)`` for a run whose slowest stone reaches the target slower than
+    :data:`SLOW_NORMAL_SPEED_M_S` (m/s) along its normal, else ``()`` (also for None)."""
+    if slowest_normal_speed is not None and slowest_normal_speed < SLOW_NORMAL_SPEED_M_S:
+        return ("slow",)
+    return ()
+
+
+def stone_uses(spec) -> tuple[str, ...]:
+    """The scopes one stone's run (a :class:`~hailfem.stone.StoneSpec`) concerns."""
+    return (*RUN_SCOPES, *speed_scopes(spec.speed))
 
 
 def build_status(root: str | Path | None = None) -> dict:
@@ -129,6 +150,8 @@ def _concerns(scope, is_default: bool, treatment: dict, uses: Iterable[str]) -> 
         return scope == treatment
     if scope == "default":
         return is_default
+    if scope == "slow":  # the default configuration's checks on slow stones
+        return is_default and "slow" in uses
     return scope in uses
 
 
@@ -146,7 +169,9 @@ def validation_summary(model, uses: Sequence[str] = RUN_SCOPES, status: dict | N
     ``targets_not_met`` (every failing target or evidence check that concerns the run:
     ``"case: check: value (tolerance ...)"``), ``conservation_not_met`` (failing
     conservation checks), ``counts`` (passed / total per kind of the checks that concern the
-    run) and ``see``.  ``status`` defaults to the packaged one.
+    run), ``slow_targets_not_met`` (how many of the failing ones are of the ``slow`` scope:
+    stones slower than :data:`SLOW_NORMAL_SPEED_M_S` normal to the target) and ``see``.
+    ``status`` defaults to the packaged one.
     """
     from hailfem.stone.spec import StoneModel
 
@@ -172,6 +197,9 @@ def validation_summary(model, uses: Sequence[str] = RUN_SCOPES, status: dict | N
             _line(e) for e in mine if not e["passed"] and e["kind"] == "conservation"
         ],
         "counts": counts,
+        "slow_targets_not_met": sum(
+            e["scope"] == "slow" and not e["passed"] and e["kind"] != "conservation" for e in mine
+        ),
         "see": "validation/README.md",
     }
     if differs:
@@ -198,7 +226,16 @@ def missed_targets_line(summary: dict) -> str | None:
             + ")"
         )
     if missed:
-        parts.append(f"misses {len(missed)} of the {total} validation targets that concern it")
+        slow = summary.get("slow_targets_not_met", 0)
+        parts.append(
+            f"misses {len(missed)} of the {total} validation targets that concern it"
+            + (
+                f" ({slow} of them for stones slower than {SLOW_NORMAL_SPEED_M_S:g} m/s "
+                "normal to the target: validation/real_storm_convergence)"
+                if slow
+                else ""
+            )
+        )
     if not parts:
         return None
     return "validation: this run " + " and ".join(parts) + " (listed in summary.json, 'validation')"

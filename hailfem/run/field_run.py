@@ -304,9 +304,12 @@ class FieldRunResult:
 
 
 def _validation(specs: Sequence[StoneSpec]) -> dict:
-    from hailfem.report.status import RUN_SCOPES, validation_summary
+    from hailfem.report.status import RUN_SCOPES, speed_scopes, validation_summary
 
-    return validation_summary(specs[0].model if specs else StoneModel(), (*RUN_SCOPES, "field"))
+    slowest = min((s.speed for s in specs), default=None)
+    return validation_summary(
+        specs[0].model if specs else StoneModel(), (*RUN_SCOPES, "field", *speed_scopes(slowest))
+    )
 
 
 def scene_dict(f: Field) -> dict:

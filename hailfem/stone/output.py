@@ -107,12 +107,12 @@ def write_stone_outputs(
     )
     if result.impact.target_displacement is not None and result.impact.summary.target:
         files["panel_deflection.csv"] = panel_deflection_csv(result)
-    from hailfem.report.status import validation_summary
+    from hailfem.report.status import stone_uses, validation_summary
 
     summary = {
         **result.describe(),
         "model": result.spec.model.to_dict(),
-        "validation": validation_summary(result.spec.model),
+        "validation": validation_summary(result.spec.model, stone_uses(result.spec)),
     }
     files["summary.json"] = json.dumps(summary, indent=1, default=float) + "\n"
     paths = []
