@@ -303,14 +303,20 @@ def finish(
     return results
 
 
-def recheck(folder: Path, check: Check, evaluate: Callable[[dict, Check], dict | None]) -> dict:
+def recheck(
+    folder: Path,
+    check: Check,
+    evaluate: Callable[[dict, Check], dict | None],
+    report: Callable[[dict, Check], str] | None = None,
+) -> dict:
     """``--recheck`` of a study: ``evaluate(results, check)`` on the measurements stored in
     ``folder/results.json`` (no simulation), then :func:`finish` (``evaluate`` may return the
-    results it changed)."""
+    results it changed); ``report(results, check)``, if given, writes the report again."""
     res = json.loads((Path(folder) / "results.json").read_text(encoding="utf-8"))
     res["checks_reevaluated"] = "checks evaluated from the stored measurements by --recheck"
     res = evaluate(res, check) or res
-    return finish(Path(folder), res, None, check, timed=False)
+    text = report(res, check) if report is not None else None
+    return finish(Path(folder), res, text, check, timed=False)
 
 
 def restamp(folder: Path, check: Check, why: str) -> dict:

@@ -36,6 +36,7 @@ from hailfem.validation import (
     Check,
     finish,
     markdown_table,
+    recheck,
     richardson,
     script_main,
     study_module,
@@ -292,11 +293,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--recheck", action="store_true", help="evaluate the stored results")
     a = ap.parse_args(argv)
     check = Check("real_storm_convergence", scope="slow", kind="target")
-    if a.recheck:  # the stored measurements, evaluated and reported again (no simulation)
-        res = json.loads((HERE / "results.json").read_text(encoding="utf-8"))
-        res["checks_reevaluated"] = "checks evaluated from the stored measurements by --recheck"
-        evaluate(res, check)
-        return finish(HERE, res, _report(res, check), check, timed=False)
+    if a.recheck:
+        return recheck(HERE, check, evaluate, _report)
     storm = study_module("mesh_scatter").REAL_STORM
     specs = {(n, k): _spec(storm[n], k) for n in storm for k in _ks(n)}
     with study_module("tippmann2013").Runs(a.workers) as runs:
