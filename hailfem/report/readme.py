@@ -185,7 +185,7 @@ def _slow_text() -> str:
         f"stones slower than {SLOW_NORMAL_SPEED_M_S:g} m/s normal to the target, the real "
         f"storm's {len(stones)} ({min(s[3] for s in stones):.1f}-{max(s[3] for s in stones):.1f}"
         f" m/s, sliding at {min(s[4] for s in stones):.0f}-{max(s[4] for s in stones):.0f} m/s): "
-        f"filtered peak against its converged value at k = {res['default_k']} "
+        f"filtered peak against the finest mesh at k = {res['default_k']} "
         f"{_pct(min(default))} to {_pct(max(default))} ({sum(c['passed'] for c in targets)} of "
         f"{len(targets)} peak targets met), at k = {res['surrogate_k']} (the real-storm "
         f"surrogate study's mesh) {_pct(min(coarse))} to {_pct(max(coarse))} "

@@ -14,12 +14,14 @@ with a stone this slow concerns it).  The k = 6 errors are reported, not checked
 what the real-storm surrogate study's FE peaks carry.
 
 The runs end by the forecast (``--end-rule forecast``), which follows every piece that
-will still strike: the default's peaks are the same numbers (``validation/end_of_load``:
-52 of 52 within 1e-6, these five stones among them; here checked again against
-``end_of_load/k20.json`` at k = 20), its impulses within 0.03 % at k = 20, and it costs
-0.70 x the default's time steps there.  The cost of each mesh projects the real storm's
-1000-field study (its 322 FE stones) onto 2 cores at these five stones' mean (five stones, not
-a sample of the study's).
+will still strike.  Its peaks are the default's (``validation/end_of_load``: 52 of 52 within
+1e-6, these five stones among them; checked here again against ``end_of_load/k20.json`` at
+k = 20; on the other meshes they rest on the rule's design, which acts only once the force
+has been zero for the quiet time); its impulses lie within 0.03 % of the default's at
+k = 20, where it takes 0.70 x the default's time steps over the five stones (0.46-1.20 per
+stone).  The cost of each mesh projects the real storm's 1000-field study (its 322 FE
+stones) onto 2 cores at these five stones' mean solver time under the forecast (five
+stones, not a sample of the study's).
 
     python validation/real_storm_convergence/run.py [--workers N] [--recheck]
 """
@@ -64,7 +66,8 @@ def _ks(name: str) -> tuple[int, ...]:
 
 
 def _reference(row: dict, label: str) -> tuple[float, str]:
-    """The converged value of one peak (kN) and what it is."""
+    """The reference of one peak (kN): the Richardson estimate where the three finest meshes
+    allow one, else the finest mesh's run; and what it is."""
     band = study_module("field_convergence").ORDER_BAND
     est = row["estimates"][label]
     finest = max(int(k) for k in row["runs"])
@@ -81,7 +84,7 @@ def _reference(row: dict, label: str) -> tuple[float, str]:
 
 
 def errors_at(res: dict, k: int, label: str = "filtered") -> dict[str, float]:
-    """Each stone's peak at mesh ``k`` against its converged value (relative)."""
+    """Each stone's peak at mesh ``k`` against its reference (relative)."""
     return {
         name: row["runs"][str(k)][PEAKS[label]] / row["reference"][label]["kN"] - 1.0
         for name, row in res["stones"].items()
@@ -101,7 +104,7 @@ def evaluate(res: dict, check: Check) -> None:
             err = run[key] / ref - 1.0
             check(
                 f"{name}: {label} peak at k = {DEFAULT_K} (the default mesh) against the "
-                "converged value",
+                "finest mesh (Richardson where it applies)",
                 abs(err) <= TARGET,
                 f"{err:+.1%} against {against} ({run[key]:.4f} vs {ref:.4f} kN)",
                 f"within {TARGET:.0%}",
@@ -216,11 +219,32 @@ def _plot(res: dict) -> None:
         ax.minorticks_off()
         ax.set(
             xlabel="mesh size factor k (element size g1 / k)",
-            ylabel=f"{label} peak / its converged value",
+            ylabel=f"{label} peak / the finest mesh's",
             title=f"real storm: {label} peak against the mesh",
         )
         ax.legend(fontsize=7)
     save_figure(fig, HERE / "convergence.png")
+
+
+def _scatter_text() -> str:
+    """One stone over several meshes of one k (``scatter.py``), if it has run."""
+    path = HERE / "scatter.json"
+    if not path.exists():
+        return ""
+    sc = json.loads(path.read_text(encoding="utf-8"))
+    parts = []
+    for k, e in sc["by_k"].items():
+        f = e["filtered"]
+        parts.append(
+            f"k = {k}: {len(f['values_kN'])} meshes, filtered peak std / mean "
+            f"{f['std_over_mean']:.1%}, mean {f['mean_kN'] / sc['finest']['filtered'] - 1:+.1%} "
+            f"against k = {sc['finest']['k']:g}"
+        )
+    return (
+        f"\n\n## One stone over meshes of one k ([scatter.md](scatter.md))\n\n{sc['stone']}: "
+        + "; ".join(parts)
+        + "."
+    )
 
 
 def _report(res: dict, check: Check) -> str:
@@ -230,7 +254,7 @@ def _report(res: dict, check: Check) -> str:
         "`python validation/real_storm_convergence/run.py`: the five FE design stones of the "
         "real storm (1.3-5.5 m/s normal, 18-20 m/s along the panel, friction 0.1), crushed-ice "
         "default, runs ended by the forecast (the default's peaks, checked at k = 20). "
-        "Peaks in kN; errors against the converged value of each stone (Richardson where the "
+        "Peaks in kN; errors against each stone's reference (Richardson where the "
         "three finest meshes allow it, else the finest mesh).\n\n"
         + _runs_table(res)
         + "\n\n![peaks against the mesh](convergence.png)\n\n## Reference values\n\n"
@@ -249,6 +273,7 @@ def _report(res: dict, check: Check) -> str:
         )
         + "\n\n## Cost against error, per mesh\n\n"
         + _cost_table(res)
+        + _scatter_text()
         + "\n\n"
         + check.table()
         + "\n"
