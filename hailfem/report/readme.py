@@ -188,9 +188,25 @@ def _slow_text() -> str:
         f"filtered peak against the finest mesh at k = {res['default_k']} "
         f"{_pct(min(default))} to {_pct(max(default))} ({sum(c['passed'] for c in targets)} of "
         f"{len(targets)} peak targets met), at k = {res['surrogate_k']} (the real-storm "
-        f"surrogate study's mesh) {_pct(min(coarse))} to {_pct(max(coarse))} "
-        "([real_storm_convergence](validation/real_storm_convergence/report.md))"
+        f"surrogate study's mesh) {_pct(min(coarse))} to {_pct(max(coarse))}"
+        + _slow_scatter_text()
+        + " ([real_storm_convergence](validation/real_storm_convergence/report.md))"
     )
+
+
+def _slow_scatter_text() -> str:
+    """One slow stone's filtered peak over meshes of one k (real_storm_convergence/scatter.py)."""
+    from hailfem.validation import validation_root
+
+    path = validation_root() / "real_storm_convergence" / "scatter.json"
+    if not path.exists():
+        return ""
+    sc = json.loads(path.read_text(encoding="utf-8"))
+    per_k = ", ".join(
+        f"{e['filtered']['std_over_mean']:.1%} at k = {k} ({len(e['filtered']['values_kN'])})"
+        for k, e in sc["by_k"].items()
+    )
+    return f"; one of them over meshes of one k, filtered peak std: {per_k}"
 
 
 def _safety_row() -> str:

@@ -24,6 +24,9 @@ stones) onto 2 cores at these five stones' mean solver time under the forecast (
 stones, not a sample of the study's).
 
     python validation/real_storm_convergence/run.py [--workers N] [--recheck]
+
+``scatter.py`` runs one of the stones on several meshes of k = 20 and 28; ``--recheck``
+adds its numbers to the report.
 """
 
 from __future__ import annotations
