@@ -153,10 +153,15 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_results(folder: Path, results: dict, report: str | None = None) -> None:
-    atomic_write_text(folder / "results.json", json.dumps(results, indent=1, default=float) + "\n")
+def write_results(
+    folder: Path, results: dict, report: str | None = None, stem: str | None = None
+) -> None:
+    """Write ``results.json`` and ``report.md`` (atomically) into ``folder``; a side study of
+    the case names its own pair, ``stem.json`` and ``stem.md``."""
+    data, text = (f"{stem}.json", f"{stem}.md") if stem else ("results.json", "report.md")
+    atomic_write_text(folder / data, json.dumps(results, indent=1, default=float) + "\n")
     if report is not None:
-        atomic_write_text(folder / "report.md", report)
+        atomic_write_text(folder / text, report)
 
 
 KINDS = ("target", "evidence", "conservation")

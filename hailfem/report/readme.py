@@ -174,11 +174,7 @@ def _slow_text() -> str:
 
     res = _results("real_storm_convergence")
     stones = [row["stone_g1_g2_mm_tilt_deg_vn_vt_m_s_angle_deg"] for row in res["stones"].values()]
-    default = [
-        row["runs"][str(res["default_k"])]["peak_filtered_kN"] / row["reference"]["filtered"]["kN"]
-        - 1
-        for row in res["stones"].values()
-    ]
+    default = list(res["default_mesh_errors"]["filtered"].values())
     coarse = list(res["surrogate_mesh_errors"]["filtered"].values())
     targets = [c for c in res["checks"] if c["kind"] == "target"]
     return (

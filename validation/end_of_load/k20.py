@@ -19,7 +19,7 @@ from concurrent.futures import ProcessPoolExecutor
 from functools import cache
 from pathlib import Path
 
-from hailfem.validation import markdown_table
+from hailfem.validation import markdown_table, write_results
 
 HERE = Path(__file__).resolve().parent
 K = 20.0
@@ -128,8 +128,7 @@ def main(argv=None) -> dict:
             "default runs never call it and are kept",
             "wall_time_s": time.perf_counter() - t0,
         }
-    (HERE / "k20.json").write_text(json.dumps(res, indent=1) + "\n", encoding="utf-8")
-    (HERE / "k20.md").write_text(report, encoding="utf-8")
+    write_results(HERE, res, report, stem="k20")
     print(report)
     return res
 

@@ -127,6 +127,7 @@ def evaluate(res: dict, check: Check) -> None:
             "has been zero for the quiet time)",
             kind="conservation",
         )
+    res["default_mesh_errors"] = {label: errors_at(res, DEFAULT_K, label) for label in PEAKS}
     # the real-storm surrogate study ran its FE at k = 6: reported, not checked here (a check
     # of k = 6 would concern no configuration the scopes can name)
     res["surrogate_mesh_errors"] = {label: errors_at(res, SURROGATE_K, label) for label in PEAKS}

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hailfem.validation import markdown_table, study_module
+from hailfem.validation import markdown_table, study_module, write_results
 
 HERE = Path(__file__).resolve().parent
 STONE = "real storm 23.7 mm, 5.5 + 20.5 m/s"
@@ -93,8 +93,7 @@ def main() -> dict:
         )
         + "\n"
     )
-    (HERE / "scatter.json").write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
-    (HERE / "scatter.md").write_text(report, encoding="utf-8")
+    write_results(HERE, out, report, stem="scatter")
     print(report)
     return out
 
