@@ -15,6 +15,7 @@ import numpy as np
 
 from hailfem.errors import UsageError
 from hailfem.fem import layout as L
+from hailfem.fem.block import scratch_size
 from hailfem.fem.body import Body
 from hailfem.fem.mass_scaling import added_node_mass, element_steps, scaled_densities
 from hailfem.fem.material import Material
@@ -45,13 +46,14 @@ particle left it (N,) s (-1: never): from then on nothing acts on it and it drif
 velocity (:meth:`SolverState.sync_positions` brings ``x`` up to date)."""
 
 Elements = namedtuple(
-    "Elements", ["conn", "vol0", "rho0", "s", "sm", "status", "active", "n_active"]
+    "Elements", ["conn", "vol0", "rho0", "s", "sm", "status", "active", "n_active", "scratch"]
 )
 Elements.__doc__ = """Element arrays (E elements): connectivity (E, 4) uint32, reference
 volume (E,) m^3, reference density (E,) kg/m^3 (the body's, above it where mass scaling
 added mass), deviatoric Cauchy stress (E, 6) and mean stress (E,) Pa, status (E,) int8
 (:mod:`layout`), live elements ``active[:n_active[0]]`` (E,) uint32 with the count in
-``n_active`` (1,) int64."""
+``n_active`` (1,) int64; the element pass's scratch for one block of elements
+(:func:`block.scratch_size`,) (:mod:`block`)."""
 
 Solid = namedtuple("Solid", ["bulk", "shear", "density", "m_dil", "inv4g"])
 Solid.__doc__ = """Elastic constants: bulk and shear modulus (Pa), the body's density (kg/m^3;
@@ -266,6 +268,7 @@ def build_state(
             np.zeros(e, dtype=np.int8),
             np.arange(e, dtype=np.uint32),
             np.array([e], dtype=np.int64),
+            np.zeros(scratch_size()),
         ),
         solid=solid,
         control=control,

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 from numba import njit
 
 __all__ = ["FASTMATH", "KERNEL", "tet_gradients", "cayley_rotate"]
@@ -44,17 +42,6 @@ def tet_gradients(x0, y0, z0, x1, y1, z1, x2, y2, z2, x3, y3, z3):
     g3x, g3y, g3z = c3x * inv, c3y * inv, c3z * inv
     g0x, g0y, g0z = -(g1x + g2x + g3x), -(g1y + g2y + g3y), -(g1z + g2z + g3z)
     return det, (g0x, g0y, g0z, g1x, g1y, g1z, g2x, g2y, g2z, g3x, g3y, g3z)
-
-
-@njit(inline="always", fastmath=FASTMATH)
-def max_gradient_norm(g):
-    """Largest |grad N_a| of a tet: 1 / its smallest altitude."""
-    m = 0.0
-    for k in range(4):
-        n2 = g[3 * k] ** 2 + g[3 * k + 1] ** 2 + g[3 * k + 2] ** 2
-        if n2 > m:
-            m = n2
-    return math.sqrt(m)
 
 
 @njit(inline="always", fastmath=FASTMATH)
