@@ -4,8 +4,8 @@ The element pass (:mod:`forces`) spent about a third of its time (measured: 44 o
 per element-cycle, full 50.8 mm sphere at k = 20, this machine's AMD EPYC) on arithmetic
 that does not depend on what an element is or does: its shape-function gradients at the
 end of the step and at mid-step, the velocity gradient and rate of deformation, the
-Hughes-Winget rotation of its stress, its smallest altitude and, as for intact ice, its
-bulk viscosity and stable step.  Here that arithmetic runs for ``BLOCK`` elements at once:
+Hughes-Winget rotation of its stress, its smallest altitude, its bulk viscosity and its
+stable step.  Here that arithmetic runs for ``BLOCK`` elements at once:
 their nodes and stresses are gathered into one scratch array, then one loop without
 branches (selects only) computes every element's values, which the compiler turns into
 SIMD instructions across elements.  The scratch holds one row of ``BLOCK`` values per
@@ -23,6 +23,7 @@ import math
 
 from numba import njit
 
+from hailfem.fem.layout import ACTIVE
 from hailfem.fem.models.stages import bulk_viscosity
 from hailfem.fem.tet import KERNEL, cayley_rotate, tet_gradients
 
@@ -36,6 +37,7 @@ R_V = 12  # 12 rows: their velocities at mid-step (m/s)
 R_S = 24  # 6 rows: deviatoric stress at the start of the step (Pa)
 R_VOL0 = 63  # reference volume (m^3)
 R_RHO0 = 64  # reference density (kg/m^3)
+R_MODULUS = 65  # wave modulus of its status at the start of the step (Pa)
 # ... and outputs
 R_DET = 30  # 6 V at the end of the step (m^3)
 R_G = 31  # 12 rows: grad N_0..N_3 at the end of the step, each (d/dx, d/dy, d/dz) (1/m)
@@ -47,10 +49,10 @@ R_S_ROT = 52  # 6 rows: the stress rotated by the mid-step spin (Pa)
 R_LENGTH = 58  # smallest altitude (m)
 R_VOL_END = 59  # volume at the end of the step (m^3)
 R_JAC = 60  # its ratio to the reference volume
-# as for intact ice (the dilatational wave speed; failed elements compute their own):
+# with the wave modulus of its status at the start of the step:
 R_Q_VISC = 61  # bulk viscosity pressure (Pa)
 R_DT = 62  # the element's stable step (s), without the safety factor
-N_ROWS = 65
+N_ROWS = 66
 
 
 def scratch_size() -> int:
@@ -61,13 +63,15 @@ def scratch_size() -> int:
 # numpy's error model: a division by zero gives inf instead of a branch that raises, which
 # would keep the loop from vectorising (degenerate elements' values are never read)
 @njit(**KERNEL, error_model="numpy")
-def block_kinematics(x, v, conn, s, vol0, rho0, active, start, m, dt, m_dil, viscosity, K):
+def block_kinematics(
+    x, v, conn, s, vol0, rho0, status, active, start, m, dt, m_dil, failed_m, viscosity, K
+):
     """Fill ``K`` (N_ROWS * BLOCK,) with the kinematics of elements ``active[start:start+m]``
     (``m <= BLOCK``) for a step ``dt`` (s): positions ``x`` (N, 3) at the end of the step,
     mid-step velocities ``v`` (N, 3), stresses ``s`` (E, 6), reference volumes ``vol0``
-    (E,) m^3 and densities ``rho0`` (E,) kg/m^3; the bulk viscosity and the stable step as
-    for intact ice of dilatational modulus ``m_dil`` (Pa), ``viscosity`` the viscosity
-    model's record.  Inverted or degenerate
+    (E,) m^3 and densities ``rho0`` (E,) kg/m^3; the bulk viscosity (``viscosity`` the
+    viscosity model's record) and the stable step with the wave modulus of the element's
+    ``status`` (E,): ``m_dil`` intact, ``failed_m`` failed (Pa).  Inverted or degenerate
     elements get values the caller does not read (their ``R_DET`` is <= 0)."""
     half = 0.5 * dt
     for j in range(m):
@@ -84,6 +88,7 @@ def block_kinematics(x, v, conn, s, vol0, rho0, active, start, m, dt, m_dil, vis
             K[(R_S + c) * BLOCK + j] = s[e, c]
         K[R_VOL0 * BLOCK + j] = vol0[e]
         K[R_RHO0 * BLOCK + j] = rho0[e]
+        K[R_MODULUS * BLOCK + j] = m_dil if status[e] == ACTIVE else failed_m
     for j in range(m):
         x0, y0, z0 = K[0 * BLOCK + j], K[1 * BLOCK + j], K[2 * BLOCK + j]
         x1, y1, z1 = K[3 * BLOCK + j], K[4 * BLOCK + j], K[5 * BLOCK + j]
@@ -183,7 +188,7 @@ def block_kinematics(x, v, conn, s, vol0, rho0, active, start, m, dt, m_dil, vis
         K[R_VOL_END * BLOCK + j] = vol_end
         K[R_JAC * BLOCK + j] = jac_e
         rho_e = K[R_RHO0 * BLOCK + j] / jac_e
-        c_wave = math.sqrt(m_dil / rho_e)
+        c_wave = math.sqrt(K[R_MODULUS * BLOCK + j] / rho_e)
         q_visc, q_speed = bulk_viscosity(viscosity, rho_e, length, c_wave, tr)
         K[R_Q_VISC * BLOCK + j] = q_visc
         K[R_DT * BLOCK + j] = length / (q_speed + math.sqrt(q_speed * q_speed + c_wave * c_wave))

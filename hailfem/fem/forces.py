@@ -10,8 +10,9 @@ The element's kinematics are the solver's own (linear tets, one point):
 
 The elements are taken ``BLOCK`` at a time: :func:`block.block_kinematics` computes the
 block's kinematics (both gradients, the rate of deformation, the rotated stress, and the
-bulk viscosity and stable step of intact ice) in one vectorised loop; what depends on an
-element's state runs per element below, reading them.
+bulk viscosity and stable step with the wave modulus of each element's status) in one
+vectorised loop; what depends on an element's state runs per element below, reading them
+(an element that fails in the step computes its viscosity and step again).
 
 Everything else is a stage of the model that fills its slot (:mod:`models.stages`): the
 deviatoric stress (constitutive), the mean stress (volumetric), what tension does and
@@ -108,6 +109,7 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
         return 0.0, 0.0, 0.0, 0.0, d_eroded, n_gone, code, bad
     elastic += failure_prepass(phys.failure, solid, nodes, conn, active, n_active, status)
     crushed_deviator = failed_has_deviator(phys.failure)
+    failed_m = failed_wave_modulus(phys.failure, solid)
 
     dt_min = np.inf
     d_plastic = 0.0
@@ -116,13 +118,28 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
     for start in range(0, n_active, BLOCK):
         m = min(BLOCK, n_active - start)
         block_kinematics(
-            x, v, conn, s, vol0, rho0, active, start, m, dt, m_dil, phys.viscosity, kin
+            x,
+            v,
+            conn,
+            s,
+            vol0,
+            rho0,
+            status,
+            active,
+            start,
+            m,
+            dt,
+            m_dil,
+            failed_m,
+            phys.viscosity,
+            kin,
         )
         for j in range(m):
             e = active[start + j]
             st = status[e]
             if st >= L.GONE:
                 continue
+            st_start = st
             det_end = kin[R_DET * BLOCK + j]
             if det_end <= 0.0:
                 if not erodes:
@@ -255,12 +272,12 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
                     if deps > 0.0:
                         dpl = vol_mid * y_mean * deps
 
-            if st == L.ACTIVE:  # the block computed them with intact ice's wave speed
+            if st == st_start:  # the block computed them with this status's wave modulus
                 q_visc = kin[R_Q_VISC * BLOCK + j]
                 dt_e = kin[R_DT * BLOCK + j]
-            else:
+            else:  # it failed in this step
                 rho_e = rho0[e] / jac_e
-                c_wave = math.sqrt(failed_wave_modulus(phys.failure, solid) / rho_e)
+                c_wave = math.sqrt(failed_m / rho_e)
                 length = kin[R_LENGTH * BLOCK + j]
                 q_visc, q_speed = bulk_viscosity(phys.viscosity, rho_e, length, c_wave, tr)
                 dt_e = length / (q_speed + math.sqrt(q_speed * q_speed + c_wave * c_wave))
