@@ -90,12 +90,23 @@ class Runner:
 
         return ResultStore(self.store)
 
-    def run(self, fields, model: StoneModel, frames_root: Path | None = None, label=None):
+    def run(
+        self, fields, model: StoneModel, frames_root: Path | None = None, label=None, when_idle=None
+    ):
+        """Every stone of ``fields`` (:func:`hailfem.run.field_run.run_fields`); ``when_idle``
+        is called once when a worker first has nothing left to take."""
         from hailfem.run.field_run import run_fields
 
         with self.executor_context() as ex:
             return run_fields(
-                fields, model, ex, self.result_store(), self.progress, frames_root, label
+                fields,
+                model,
+                ex,
+                self.result_store(),
+                self.progress,
+                frames_root,
+                label,
+                when_idle=when_idle,
             )
 
 
@@ -120,6 +131,7 @@ def field_run_job(
     ``field_force.png``; ``per_stone_csv`` adds ``stones/stone_XXXX.csv``;
     ``frame_interval_s`` adds the ParaView scene and every stone's deformation series;
     ``grid_interval_s`` a uniform ``field_force.csv``."""
+    from hailfem.plots import warm_up_in_background
     from hailfem.run.output import claim_output_dir, write_field_outputs
 
     out = Path(out)
@@ -129,7 +141,9 @@ def field_run_job(
     if frame_interval_s is not None:
         model = with_frames(model, frame_interval_s)
         frames_root = out / "paraview" / "stones"
-    run = runner.run([field], model, frames_root)[0]
+    # the plot's matplotlib import (about 1 s) runs on the first core the stones leave idle
+    when_idle = warm_up_in_background if plot else None
+    run = runner.run([field], model, frames_root, when_idle=when_idle)[0]
     options = {
         "field": field.name,
         "model": model.key_dict(),

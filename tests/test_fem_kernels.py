@@ -249,3 +249,75 @@ def test_forces_do_not_depend_on_where_the_ledger_is_read(failure):
     ea = a.energy[np.searchsorted(a.energy_time, both)]
     eb = b.energy[np.searchsorted(b.energy_time, both)]
     assert np.array_equal(ea, eb)
+
+
+def test_block_kinematics_match_the_scalar_kernels_and_scikit_fem(rng):
+    """Every row of the vectorised block pass against the scalar functions it replaced,
+    element by element, on a full block and on a partial one (the last of a pass); the
+    volumes and gradients also against scikit-fem."""
+    from skfem import Basis, ElementTetP1, MeshTet
+
+    from hailfem.fem import block as B
+    from hailfem.fem.models.bulk_viscosity import BulkViscosityRecord
+    from hailfem.fem.models.bulk_viscosity import bulk_viscosity as q_of
+
+    p, t = box_mesh(0.02, 0.03, 0.01, 4, 3, 2)
+    p = np.ascontiguousarray(p + 4e-4 * rng.standard_normal(p.shape))
+    t = t.copy()
+    flip = _grads(p, t.astype(np.int32))[0] < 0
+    t[flip, 2], t[flip, 3] = t[flip, 3], t[flip, 2].copy()  # positive volumes, as in a body
+    det0 = _grads(p, t.astype(np.int32))[0]
+    assert (det0 > 0).all()
+    conn = np.ascontiguousarray(t.astype(np.uint32))
+    n_el = conn.shape[0]
+    v = 30.0 * rng.standard_normal(p.shape)
+    s = 1e6 * rng.standard_normal((n_el, 6))
+    vol0 = det0 / 6 * (1 + 0.1 * rng.random(n_el))
+    rho0 = 917.0 * (1 + 0.05 * rng.random(n_el))
+    status = (rng.random(n_el) < 0.3).astype(np.int8)  # some failed, with their own modulus
+    active = rng.permutation(n_el).astype(np.uint32)
+    dt, m_dil, failed_m = 2e-8, 1.3e10, 4e9
+    visc = BulkViscosityRecord(1.5, 0.06)
+    mesh = MeshTet(p.T, t.T)
+    dx = Basis(mesh, ElementTetP1(), intorder=1).dx[:, 0]
+    for start, m in ((0, B.BLOCK), (B.BLOCK, 7)):
+        k = np.full(B.scratch_size(), np.nan)
+        B.block_kinematics(
+            p, v, conn, s, vol0, rho0, status, active, start, m, dt, m_dil, failed_m, visc, k
+        )
+        rows = k.reshape(B.N_ROWS, B.BLOCK)[:, :m]
+        for j in range(m):
+            e = active[start + j]
+            xe, ve = p[conn[e]], v[conn[e]]
+            det, g = tet_gradients(*xe.ravel())
+            det_mid, gm = tet_gradients(*(xe - 0.5 * dt * ve).ravel())
+            lv = ve.T @ np.array(gm).reshape(4, 3)  # L_ij = sum_a v_a,i dN_a/dx_j
+            d = 0.5 * (lv + lv.T)
+            dev = d - np.trace(d) / 3 * np.eye(3)
+            w = dt * 0.5 * np.array([lv[2, 1] - lv[1, 2], lv[0, 2] - lv[2, 0], lv[1, 0] - lv[0, 1]])
+            length = 1 / np.sqrt((np.array(g).reshape(4, 3) ** 2).sum(axis=1).max())
+            jac = det / (6 * vol0[e])
+            rho = rho0[e] / jac
+            c = np.sqrt((m_dil if status[e] == 0 else failed_m) / rho)
+            q, q_speed = q_of(visc, rho, length, c, np.trace(d))
+            want = {
+                B.R_DET: [det],
+                B.R_G: g,
+                B.R_VOL_MID: [det_mid / 6],
+                B.R_D: [dev[0, 0], dev[1, 1], dev[2, 2], d[0, 1], d[1, 2], d[2, 0]],
+                B.R_TRACE: [np.trace(d)],
+                B.R_RATE: [np.sqrt(2 / 3 * (dev * dev).sum())],
+                B.R_S_ROT: _rotate(s[e], w),
+                B.R_LENGTH: [length],
+                B.R_VOL_END: [det / 6],
+                B.R_JAC: [jac],
+                B.R_Q_VISC: [q],
+                B.R_DT: [length / (q_speed + np.sqrt(q_speed**2 + c**2))],
+            }
+            for row, values in want.items():
+                got = rows[row : row + len(values), j]
+                assert np.isfinite(values).all()
+                np.testing.assert_allclose(
+                    got, values, rtol=1e-9, atol=1e-12 * np.abs(values).max()
+                )
+            assert abs(rows[B.R_DET, j]) / 6 == pytest.approx(dx[e], rel=1e-12)

@@ -58,3 +58,29 @@ def test_estimate_scales_as_the_model_and_the_run():
     # k^4: k^3 tets, k times the steps
     fine = sphere(size_factor=40, symmetry="quarter")
     assert estimated_tet_steps(fine) == pytest.approx(16 * w)
+
+
+def test_when_idle_runs_once_when_a_worker_has_nothing_left(tmp_path):
+    """Three stones on two slots: the first two run side by side, the third alone, and the
+    hook fires once, when the third is handed out and a slot stays empty; on one slot
+    (every stone handed out as the last ends) it never fires."""
+    from field_helpers import tiny_field
+
+    from hailfem.run import ResultStore, SerialExecutor
+    from hailfem.run.field_run import run_stones
+
+    specs = field_stone_specs(
+        tiny_field(n=3, seed=4, name="three"), StoneModel(mesh=MeshOptions(size_factor=5))
+    )
+    for slots, want in ((2, 1), (1, 0)):
+        calls: list[int] = []
+        store = ResultStore(tmp_path / f"store{slots}")
+        _, ran = run_stones(
+            specs,
+            SerialExecutor(),
+            store,
+            progress=False,
+            capacity=slots,
+            when_idle=lambda calls=calls: calls.append(1),
+        )
+        assert len(ran) == 3 and len(calls) == want

@@ -27,7 +27,7 @@ from hailfem.fem.layout import ACTIVE
 from hailfem.fem.models.stages import bulk_viscosity
 from hailfem.fem.tet import KERNEL, cayley_rotate, tet_gradients
 
-__all__ = ["BLOCK", "N_ROWS", "block_kinematics", "scratch_size"]
+__all__ = ["BLOCK", "N_ROWS", "block_forces", "block_kinematics", "scratch_size"]
 
 BLOCK = 32  # elements per block: N_ROWS rows of 32 doubles (17 KB) stay in a 32 KB L1 cache
 
@@ -52,7 +52,11 @@ R_JAC = 60  # its ratio to the reference volume
 # with the wave modulus of its status at the start of the step:
 R_Q_VISC = 61  # bulk viscosity pressure (Pa)
 R_DT = 62  # the element's stable step (s), without the safety factor
-N_ROWS = 66
+# written by the element pass, read by block_forces:
+R_SIGMA = 66  # 6 rows: the Cauchy stress at the end of the step (Pa)
+R_LOADS = 72  # 1.0 where the element stays in the mesh and loads its nodes, else 0.0
+R_F = 0  # 12 rows (over the positions, read by then): V sigma grad N_a of nodes 0..3 (N)
+N_ROWS = 73
 
 
 def scratch_size() -> int:
@@ -192,3 +196,35 @@ def block_kinematics(
         q_visc, q_speed = bulk_viscosity(viscosity, rho_e, length, c_wave, tr)
         K[R_Q_VISC * BLOCK + j] = q_visc
         K[R_DT * BLOCK + j] = length / (q_speed + math.sqrt(q_speed * q_speed + c_wave * c_wave))
+
+
+@njit(**KERNEL)
+def block_forces(m, K):
+    """The nodal forces ``V sigma grad N_a`` (rows ``R_F``) of the block's first ``m``
+    elements from their stress (``R_SIGMA``), volume and gradients, in one vectorised loop
+    (the caller subtracts them from its nodes' forces where ``R_LOADS`` is set)."""
+    for j in range(m):
+        vol = K[R_VOL_END * BLOCK + j]
+        bxx = K[R_SIGMA * BLOCK + j]
+        byy = K[(R_SIGMA + 1) * BLOCK + j]
+        bzz = K[(R_SIGMA + 2) * BLOCK + j]
+        sxy = K[(R_SIGMA + 3) * BLOCK + j]
+        syz = K[(R_SIGMA + 4) * BLOCK + j]
+        szx = K[(R_SIGMA + 5) * BLOCK + j]
+        # the four nodes written out: an inner loop keeps the compiler from vectorising
+        gx, gy, gz = K[(R_G + 0) * BLOCK + j], K[(R_G + 1) * BLOCK + j], K[(R_G + 2) * BLOCK + j]
+        K[(R_F + 0) * BLOCK + j] = vol * (bxx * gx + sxy * gy + szx * gz)
+        K[(R_F + 1) * BLOCK + j] = vol * (sxy * gx + byy * gy + syz * gz)
+        K[(R_F + 2) * BLOCK + j] = vol * (szx * gx + syz * gy + bzz * gz)
+        gx, gy, gz = K[(R_G + 3) * BLOCK + j], K[(R_G + 4) * BLOCK + j], K[(R_G + 5) * BLOCK + j]
+        K[(R_F + 3) * BLOCK + j] = vol * (bxx * gx + sxy * gy + szx * gz)
+        K[(R_F + 4) * BLOCK + j] = vol * (sxy * gx + byy * gy + syz * gz)
+        K[(R_F + 5) * BLOCK + j] = vol * (szx * gx + syz * gy + bzz * gz)
+        gx, gy, gz = K[(R_G + 6) * BLOCK + j], K[(R_G + 7) * BLOCK + j], K[(R_G + 8) * BLOCK + j]
+        K[(R_F + 6) * BLOCK + j] = vol * (bxx * gx + sxy * gy + szx * gz)
+        K[(R_F + 7) * BLOCK + j] = vol * (sxy * gx + byy * gy + syz * gz)
+        K[(R_F + 8) * BLOCK + j] = vol * (szx * gx + syz * gy + bzz * gz)
+        gx, gy, gz = K[(R_G + 9) * BLOCK + j], K[(R_G + 10) * BLOCK + j], K[(R_G + 11) * BLOCK + j]
+        K[(R_F + 9) * BLOCK + j] = vol * (bxx * gx + sxy * gy + szx * gz)
+        K[(R_F + 10) * BLOCK + j] = vol * (sxy * gx + byy * gy + syz * gz)
+        K[(R_F + 11) * BLOCK + j] = vol * (szx * gx + syz * gy + bzz * gz)

@@ -35,15 +35,18 @@ from hailfem.fem.block import (
     R_D,
     R_DET,
     R_DT,
-    R_G,
+    R_F,
     R_JAC,
     R_LENGTH,
+    R_LOADS,
     R_Q_VISC,
     R_RATE,
     R_S_ROT,
+    R_SIGMA,
     R_TRACE,
     R_VOL_END,
     R_VOL_MID,
+    block_forces,
     block_kinematics,
 )
 from hailfem.fem.energy import dev_energy
@@ -135,6 +138,7 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
             kin,
         )
         for j in range(m):
+            kin[R_LOADS * BLOCK + j] = 0.0  # 1 once it stays in the mesh and loads its nodes
             e = active[start + j]
             st = status[e]
             if st >= L.GONE:
@@ -319,14 +323,22 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
                 if crushed_deviator:
                     elastic += dev_energy(vol_end, inv4g, sxx, syy, szz, sxy, syz, szx)
 
-            # f_a -= V sigma grad N_a at x_{n+1}
-            bxx, byy, bzz = sxx + sm_new, syy + sm_new, szz + sm_new
-            for k in range(4):
-                node = conn[e, k]
-                gx = kin[(R_G + 3 * k) * BLOCK + j]
-                gy = kin[(R_G + 3 * k + 1) * BLOCK + j]
-                gz = kin[(R_G + 3 * k + 2) * BLOCK + j]
-                f[node, 0] -= vol_end * (bxx * gx + sxy * gy + szx * gz)
-                f[node, 1] -= vol_end * (sxy * gx + byy * gy + syz * gz)
-                f[node, 2] -= vol_end * (szx * gx + syz * gy + bzz * gz)
+            # the Cauchy stress, for the block's nodal forces
+            kin[R_SIGMA * BLOCK + j] = sxx + sm_new
+            kin[(R_SIGMA + 1) * BLOCK + j] = syy + sm_new
+            kin[(R_SIGMA + 2) * BLOCK + j] = szz + sm_new
+            kin[(R_SIGMA + 3) * BLOCK + j] = sxy
+            kin[(R_SIGMA + 4) * BLOCK + j] = syz
+            kin[(R_SIGMA + 5) * BLOCK + j] = szx
+            kin[R_LOADS * BLOCK + j] = 1.0
+        # f_a -= V sigma grad N_a at x_{n+1}, in the elements' order
+        block_forces(m, kin)
+        for j in range(m):
+            if kin[R_LOADS * BLOCK + j] != 0.0:
+                e = active[start + j]
+                for k in range(4):
+                    node = conn[e, k]
+                    f[node, 0] -= kin[(R_F + 3 * k) * BLOCK + j]
+                    f[node, 1] -= kin[(R_F + 3 * k + 1) * BLOCK + j]
+                    f[node, 2] -= kin[(R_F + 3 * k + 2) * BLOCK + j]
     return dt_min, elastic, d_plastic, d_viscous, d_eroded, n_gone, L.OK, -1

@@ -3,10 +3,26 @@
 from __future__ import annotations
 
 import os
+import threading
 from pathlib import Path
 from typing import Any
 
-__all__ = ["new_figure", "save_figure"]
+__all__ = ["new_figure", "save_figure", "warm_up", "warm_up_in_background"]
+
+
+def warm_up() -> None:
+    """Import matplotlib on the Agg backend now, so that the first plot does not wait."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot  # noqa: F401
+
+
+def warm_up_in_background() -> threading.Thread:
+    """:func:`warm_up` in a daemon thread (a process waiting for workers can spare it)."""
+    thread = threading.Thread(target=warm_up, name="hailfem-plot-warm-up", daemon=True)
+    thread.start()
+    return thread
 
 
 def new_figure(nrows: int = 1, ncols: int = 1, **kw: Any):

@@ -1,27 +1,43 @@
-"""Stage 3: many stones (deduplicated, cached, on an executor) stitched into fields."""
+"""Stage 3: many stones (deduplicated, cached, on an executor) stitched into fields.
 
-from hailfem.run.executors import EXECUTORS, SerialExecutor, make_executor
-from hailfem.run.field_run import FieldRunResult, run_fields, run_stone_task, run_stones
-from hailfem.run.output import claim_output_dir, plot_field_history, write_field_outputs
-from hailfem.run.record import StoneRecord, record_from_result
-from hailfem.run.specs import field_stone_specs
-from hailfem.run.store import ResultStore
-from hailfem.run.version import code_version
+The names below are imported on first use (PEP 562): a process-pool worker that imports
+:mod:`hailfem.run.task` to run one stone then loads the stone's own stack, not the field,
+statistics and output modules of the process that hands out the stones.
+"""
 
-__all__ = [
-    "EXECUTORS",
-    "FieldRunResult",
-    "ResultStore",
-    "SerialExecutor",
-    "StoneRecord",
-    "claim_output_dir",
-    "code_version",
-    "field_stone_specs",
-    "make_executor",
-    "plot_field_history",
-    "record_from_result",
-    "run_fields",
-    "run_stone_task",
-    "run_stones",
-    "write_field_outputs",
-]
+from __future__ import annotations
+
+import importlib
+
+_WHERE = {
+    "EXECUTORS": "executors",
+    "SerialExecutor": "executors",
+    "make_executor": "executors",
+    "FieldRunResult": "field_run",
+    "run_fields": "field_run",
+    "run_stones": "field_run",
+    "run_stone_task": "task",
+    "claim_output_dir": "output",
+    "plot_field_history": "output",
+    "write_field_outputs": "output",
+    "StoneRecord": "record",
+    "record_from_result": "record",
+    "field_stone_specs": "specs",
+    "ResultStore": "store",
+    "code_version": "version",
+}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str):
+    where = _WHERE.get(name)
+    if where is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{where}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_WHERE))

@@ -10,11 +10,9 @@ by the caller, so they land in the caller's folder whatever machine ran the ston
 from __future__ import annotations
 
 import contextlib
-import shutil
-import tempfile
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,10 +23,11 @@ from hailfem.atomic import atomic_write_bytes
 from hailfem.field.model import Field
 from hailfem.field.stats import summarise_field
 from hailfem.locking import KeyLock
-from hailfem.run.record import StoneRecord, record_from_result
+from hailfem.run.record import StoneRecord
 from hailfem.run.schedule import longest_first
 from hailfem.run.specs import field_stone_specs
 from hailfem.run.store import ResultStore
+from hailfem.run.task import run_stone_task
 from hailfem.run.version import code_version
 from hailfem.stitch import FieldHistory, stitch
 from hailfem.stone.spec import StoneModel, StoneSpec
@@ -36,24 +35,6 @@ from hailfem.stone.spec import StoneModel, StoneSpec
 __all__ = ["FieldRunResult", "run_stones", "run_fields", "run_stone_task"]
 
 _POLL_S = 0.2  # s between two looks at stones another run is computing
-
-
-def run_stone_task(spec: StoneSpec, frames: bool = False) -> tuple[StoneRecord, dict | None]:
-    """Simulate one stone (in a worker): its record and, if asked, its ParaView frames as
-    ``{file name: bytes}`` (written in a private temporary folder, then read back)."""
-    from hailfem.fem.frames import FrameWriter
-    from hailfem.stone.simulate import simulate_stone
-
-    if not frames:
-        return record_from_result(spec.key(), simulate_stone(spec)), None
-    tmp = Path(tempfile.mkdtemp(prefix="hailfem-frames-"))
-    try:
-        interval = spec.settings.output.frame_interval or 1e-5
-        result = simulate_stone(spec, [FrameWriter(tmp, interval)])
-        files = {p.name: p.read_bytes() for p in sorted(tmp.iterdir())}
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return record_from_result(spec.key(), result), files
 
 
 def run_stones(
@@ -65,6 +46,7 @@ def run_stones(
     label: str = "stones",
     waited: list[str] | None = None,
     capacity: int | None = None,
+    when_idle: Callable[[], None] | None = None,
 ) -> tuple[dict[str, StoneRecord], list[str]]:
     """Every distinct key of ``specs`` once: ``(records by key, keys run now)``.
 
@@ -76,6 +58,8 @@ def run_stones(
     run has stored it (its key appended to ``waited``), or
     run here if that run stopped without it.  ``frames_root`` makes each key's ParaView
     frames land in ``frames_root/KEY`` (keys whose frames are missing are run again).
+    ``when_idle`` is called once, the first time a worker has nothing left to take (work the
+    caller will need next can use that core: the last stones run on fewer workers).
     """
     from hailfem.run.executors import executor_capacity
 
@@ -161,6 +145,9 @@ def run_stones(
                     fut = executor.submit(run_stone_task, todo[k], frames_root is not None)
                     fut.add_done_callback(store_record)
                     futures[fut] = k
+                if when_idle is not None and not queue and len(futures) < limit:
+                    when_idle()
+                    when_idle = None
                 if not futures:
                     if queue:  # every key left is being computed by another run
                         time.sleep(_POLL_S)
@@ -352,16 +339,18 @@ def run_fields(
     progress: bool | None = None,
     frames_root: Path | None = None,
     label: str | None = None,
+    when_idle: Callable[[], None] | None = None,
 ) -> list[FieldRunResult]:
     """Every stone of every field with the shared ``model``, each distinct key once, then
-    each field's history stitched (:func:`hailfem.stitch.stitch`)."""
+    each field's history stitched (:func:`hailfem.stitch.stitch`); ``when_idle`` as for
+    :func:`run_stones`."""
     t0 = time.perf_counter()
     per_field = [(fld, field_stone_specs(fld, model)) for fld in fields]
     all_specs = [sp for _, specs in per_field for sp in specs]
     desc = label or (f"field {fields[0].name}" if len(fields) == 1 else f"{len(fields)} fields")
     waited: list[str] = []
     records, ran_now = run_stones(
-        all_specs, executor, store, progress, frames_root, desc, waited=waited
+        all_specs, executor, store, progress, frames_root, desc, waited=waited, when_idle=when_idle
     )
     wall = time.perf_counter() - t0
     results = []
