@@ -23,13 +23,13 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 
-FORCES = "hailfem/fem/forces.py"
+BLOCK = "hailfem/fem/block.py"  # the element pass's state-independent arithmetic
 NODAL = "hailfem/fem/models/nodal_pressure.py"
 
 # name -> (file, the text replaced, its replacement): each removes one part of the pass
 ABLATIONS = {
     "velocity gradient at the end of the step (no mid-step gradients)": (
-        FORCES,
+        BLOCK,
         "        det_mid, gm = tet_gradients(\n"
         + "".join(
             f"            {c}{n} - half * {u}{n},\n"
@@ -40,9 +40,9 @@ ABLATIONS = {
         "        det_mid, gm = det_end, g\n",
     ),
     "no Hughes-Winget rotation of the deviator": (
-        FORCES,
-        "        if st == L.ACTIVE:\n            sxx, syy, szz, sxy, syz, szx = cayley_rotate(",
-        "        if st == L.ACTIVE:\n            sxx, syy, szz, sxy, syz, szx = _keep(",
+        BLOCK,
+        "        rxx, ryy, rzz, rxy, ryz, rzx = cayley_rotate(",
+        "        rxx, ryy, rzz, rxy, ryz, rzx = _keep(",
     ),
     # the element loop's body goes; the nodes then carry no volume, so their pressure (a log
     # per node) is skipped as well
@@ -58,7 +58,7 @@ ABLATIONS = {
 # the helpers some ablations call instead (appended to the file they change)
 KEEP = """
 
-@njit(inline="always", fastmath=FASTMATH)
+@njit(inline="always")
 def _keep(sxx, syy, szz, sxy, syz, szx, wx, wy, wz):
     return sxx, syy, szz, sxy, syz, szx
 """
