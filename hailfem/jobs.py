@@ -94,7 +94,7 @@ class Runner:
         self, fields, model: StoneModel, frames_root: Path | None = None, label=None, when_idle=None
     ):
         """Every stone of ``fields`` (:func:`hailfem.run.field_run.run_fields`); ``when_idle``
-        is called once when a worker first has nothing left to take."""
+        is called at most once, when a worker first has nothing left to take."""
         from hailfem.run.field_run import run_fields
 
         with self.executor_context() as ex:
@@ -142,8 +142,11 @@ def field_run_job(
         model = with_frames(model, frame_interval_s)
         frames_root = out / "paraview" / "stones"
     # the plot's matplotlib import (about 1 s) runs on the first core the stones leave idle
-    when_idle = warm_up_in_background if plot else None
+    warming: list = []
+    when_idle = (lambda: warming.append(warm_up_in_background())) if plot else None
     run = runner.run([field], model, frames_root, when_idle=when_idle)[0]
+    for thread in warming:
+        thread.join()  # the outputs are written in one order, and its errors show here
     options = {
         "field": field.name,
         "model": model.key_dict(),

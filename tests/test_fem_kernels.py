@@ -321,3 +321,19 @@ def test_block_kinematics_match_the_scalar_kernels_and_scikit_fem(rng):
                     got, values, rtol=1e-9, atol=1e-12 * np.abs(values).max()
                 )
             assert abs(rows[B.R_DET, j]) / 6 == pytest.approx(dx[e], rel=1e-12)
+
+
+def test_block_forces_are_volume_times_stress_times_gradients(rng):
+    """Rows R_F of block_forces against V sigma grad N_a written out, on a partial block."""
+    from hailfem.fem import block as B
+
+    m = 11
+    k = rng.standard_normal(B.scratch_size())
+    B.block_forces(m, k)
+    rows = k.reshape(B.N_ROWS, B.BLOCK)
+    for j in range(m):
+        sx, sy, sz, sxy, syz, szx = rows[B.R_SIGMA : B.R_SIGMA + 6, j]
+        sigma = np.array([[sx, sxy, szx], [sxy, sy, syz], [szx, syz, sz]])
+        g = rows[B.R_G : B.R_G + 12, j].reshape(4, 3)
+        want = rows[B.R_VOL_END, j] * (g @ sigma)  # row a: V sigma grad N_a (sigma symmetric)
+        np.testing.assert_allclose(rows[B.R_F : B.R_F + 12, j], want.ravel(), rtol=1e-12)

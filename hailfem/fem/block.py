@@ -1,16 +1,18 @@
 """The kinematics of a block of elements in one vectorised pass.
 
 The element pass (:mod:`forces`) spent about a third of its time (measured: 44 of 143 ns
-per element-cycle, full 50.8 mm sphere at k = 20, this machine's AMD EPYC) on arithmetic
-that does not depend on what an element is or does: its shape-function gradients at the
-end of the step and at mid-step, the velocity gradient and rate of deformation, the
-Hughes-Winget rotation of its stress, its smallest altitude, its bulk viscosity and its
-stable step.  Here that arithmetic runs for ``BLOCK`` elements at once:
-their nodes and stresses are gathered into one scratch array, then one loop without
-branches (selects only) computes every element's values, which the compiler turns into
-SIMD instructions across elements.  The scratch holds one row of ``BLOCK`` values per
-quantity at offsets known at compile time, so the compiler can see that no two rows
-overlap; it stays in L1 (``N_ROWS * BLOCK`` doubles, 17 KB).
+per element-cycle, full 50.8 mm sphere at k = 20, an AMD EPYC) on arithmetic that does not
+depend on an element's state, only on its nodes, its stress and (for the wave speed) its
+status: its shape-function gradients at the end of the step and at mid-step, the velocity
+gradient and rate of deformation, the Hughes-Winget rotation of its stress, its smallest
+altitude, its bulk viscosity and its stable step; and, once its stress is known, its nodal
+forces.  Here that arithmetic runs for ``BLOCK`` elements at once: their nodes and
+stresses are gathered into one scratch array, then one loop without branches (selects
+only) computes every element's values, which the compiler turns into SIMD instructions
+across elements.  The scratch holds one row of ``BLOCK`` values per quantity at offsets
+fixed at compile time, so every load and store of the loop lies at a constant distance
+from the others and the compiler can prove the loop free of dependences; it stays in L1
+(``N_ROWS * BLOCK`` doubles, 19 KB).
 
 Each element's operations are the ones the scalar pass did, in the same order, so the
 results are the same to the bit where the compiler does not fuse a multiply and an add
@@ -29,7 +31,7 @@ from hailfem.fem.tet import KERNEL, cayley_rotate, tet_gradients
 
 __all__ = ["BLOCK", "N_ROWS", "block_forces", "block_kinematics", "scratch_size"]
 
-BLOCK = 32  # elements per block: N_ROWS rows of 32 doubles (17 KB) stay in a 32 KB L1 cache
+BLOCK = 32  # elements per block: N_ROWS rows of 32 doubles (19 KB) stay in a 32 KB L1 cache
 
 # rows of the scratch array (each BLOCK long): inputs ...
 R_X = 0  # 12 rows: x, y, z of nodes 0..3 at the end of the step (m)
@@ -94,14 +96,14 @@ def block_kinematics(
         K[R_RHO0 * BLOCK + j] = rho0[e]
         K[R_MODULUS * BLOCK + j] = m_dil if status[e] == ACTIVE else failed_m
     for j in range(m):
-        x0, y0, z0 = K[0 * BLOCK + j], K[1 * BLOCK + j], K[2 * BLOCK + j]
-        x1, y1, z1 = K[3 * BLOCK + j], K[4 * BLOCK + j], K[5 * BLOCK + j]
-        x2, y2, z2 = K[6 * BLOCK + j], K[7 * BLOCK + j], K[8 * BLOCK + j]
-        x3, y3, z3 = K[9 * BLOCK + j], K[10 * BLOCK + j], K[11 * BLOCK + j]
-        u0, v0, w0 = K[12 * BLOCK + j], K[13 * BLOCK + j], K[14 * BLOCK + j]
-        u1, v1, w1 = K[15 * BLOCK + j], K[16 * BLOCK + j], K[17 * BLOCK + j]
-        u2, v2, w2 = K[18 * BLOCK + j], K[19 * BLOCK + j], K[20 * BLOCK + j]
-        u3, v3, w3 = K[21 * BLOCK + j], K[22 * BLOCK + j], K[23 * BLOCK + j]
+        x0, y0, z0 = K[(R_X + 0) * BLOCK + j], K[(R_X + 1) * BLOCK + j], K[(R_X + 2) * BLOCK + j]
+        x1, y1, z1 = K[(R_X + 3) * BLOCK + j], K[(R_X + 4) * BLOCK + j], K[(R_X + 5) * BLOCK + j]
+        x2, y2, z2 = K[(R_X + 6) * BLOCK + j], K[(R_X + 7) * BLOCK + j], K[(R_X + 8) * BLOCK + j]
+        x3, y3, z3 = K[(R_X + 9) * BLOCK + j], K[(R_X + 10) * BLOCK + j], K[(R_X + 11) * BLOCK + j]
+        u0, v0, w0 = K[(R_V + 0) * BLOCK + j], K[(R_V + 1) * BLOCK + j], K[(R_V + 2) * BLOCK + j]
+        u1, v1, w1 = K[(R_V + 3) * BLOCK + j], K[(R_V + 4) * BLOCK + j], K[(R_V + 5) * BLOCK + j]
+        u2, v2, w2 = K[(R_V + 6) * BLOCK + j], K[(R_V + 7) * BLOCK + j], K[(R_V + 8) * BLOCK + j]
+        u3, v3, w3 = K[(R_V + 9) * BLOCK + j], K[(R_V + 10) * BLOCK + j], K[(R_V + 11) * BLOCK + j]
         det_end, g = tet_gradients(x0, y0, z0, x1, y1, z1, x2, y2, z2, x3, y3, z3)
         det_mid, gm = tet_gradients(
             x0 - half * u0,
@@ -138,12 +140,12 @@ def block_kinematics(
             * (exx * exx + eyy * eyy + ezz * ezz + 2.0 * (dxy * dxy + dyz * dyz + dzx * dzx))
         )
         rxx, ryy, rzz, rxy, ryz, rzx = cayley_rotate(
-            K[24 * BLOCK + j],
-            K[25 * BLOCK + j],
-            K[26 * BLOCK + j],
-            K[27 * BLOCK + j],
-            K[28 * BLOCK + j],
-            K[29 * BLOCK + j],
+            K[(R_S + 0) * BLOCK + j],
+            K[(R_S + 1) * BLOCK + j],
+            K[(R_S + 2) * BLOCK + j],
+            K[(R_S + 3) * BLOCK + j],
+            K[(R_S + 4) * BLOCK + j],
+            K[(R_S + 5) * BLOCK + j],
             dt * (l21 - l12) * 0.5,
             dt * (l02 - l20) * 0.5,
             dt * (l10 - l01) * 0.5,
@@ -176,7 +178,7 @@ def block_kinematics(
         K[(R_S_ROT + 3) * BLOCK + j] = rxy
         K[(R_S_ROT + 4) * BLOCK + j] = ryz
         K[(R_S_ROT + 5) * BLOCK + j] = rzx
-        # 1 / the largest |grad N_a| (max_gradient_norm's comparisons, as selects)
+        # 1 / the largest |grad N_a|: the smallest altitude (the comparisons as selects)
         n0 = g[0] ** 2 + g[1] ** 2 + g[2] ** 2
         n1 = g[3] ** 2 + g[4] ** 2 + g[5] ** 2
         n2 = g[6] ** 2 + g[7] ** 2 + g[8] ** 2

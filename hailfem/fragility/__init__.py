@@ -14,7 +14,7 @@ grid's declared options without loading the solver and plate stacks.
 
 from __future__ import annotations
 
-import importlib
+from hailfem.lazy import lazy_names
 
 _WHERE = {
     "COLUMNS": "table",
@@ -53,14 +53,4 @@ _WHERE = {
 __all__ = sorted(_WHERE)
 
 
-def __getattr__(name: str):
-    module = _WHERE.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_WHERE))
+__getattr__, __dir__ = lazy_names(__name__, _WHERE, globals())

@@ -11,7 +11,7 @@ __all__ = ["new_figure", "save_figure", "warm_up", "warm_up_in_background"]
 
 
 def warm_up() -> None:
-    """Import matplotlib on the Agg backend now, so that the first plot does not wait."""
+    """Import matplotlib on the Agg backend now, so that the first plot does not wait for it."""
     import matplotlib
 
     matplotlib.use("Agg", force=True)

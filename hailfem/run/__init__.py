@@ -7,7 +7,7 @@ statistics and output modules of the process that hands out the stones.
 
 from __future__ import annotations
 
-import importlib
+from hailfem.lazy import lazy_names
 
 _WHERE = {
     "EXECUTORS": "executors",
@@ -30,14 +30,4 @@ _WHERE = {
 __all__ = sorted(_WHERE)
 
 
-def __getattr__(name: str):
-    where = _WHERE.get(name)
-    if where is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{where}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_WHERE))
+__getattr__, __dir__ = lazy_names(__name__, _WHERE, globals())

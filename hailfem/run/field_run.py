@@ -58,8 +58,9 @@ def run_stones(
     run has stored it (its key appended to ``waited``), or
     run here if that run stopped without it.  ``frames_root`` makes each key's ParaView
     frames land in ``frames_root/KEY`` (keys whose frames are missing are run again).
-    ``when_idle`` is called once, the first time a worker has nothing left to take (work the
-    caller will need next can use that core: the last stones run on fewer workers).
+    ``when_idle`` is called at most once, the first time a worker has nothing left to take
+    (work the caller will need next can use that core: the last stones run on fewer
+    workers); never when every stone is handed out as the last one ends.
     """
     from hailfem.run.executors import executor_capacity
 
