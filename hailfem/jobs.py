@@ -146,7 +146,7 @@ def field_run_job(
     when_idle = (lambda: warming.append(warm_up_in_background())) if plot else None
     run = runner.run([field], model, frames_root, when_idle=when_idle)[0]
     for thread in warming:
-        thread.join()  # the outputs are written in one order, and its errors show here
+        thread.join()  # the outputs are written after it, always in the same order
     options = {
         "field": field.name,
         "model": model.key_dict(),
