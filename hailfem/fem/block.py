@@ -1,8 +1,7 @@
 """The kinematics of a block of elements in one vectorised pass.
 
-The element pass (:mod:`forces`) spent about a third of its time (measured: 44 of 143 ns
-per element-cycle, full 50.8 mm sphere at k = 20, an AMD EPYC) on arithmetic that does not
-depend on an element's state, only on its nodes, its stress and (for the wave speed) its
+Much of the element pass (:mod:`forces`) is arithmetic that does not depend on an
+element's state, only on its nodes, its stress and (for the wave speed) its
 status: its shape-function gradients at the end of the step and at mid-step, the velocity
 gradient and rate of deformation, the Hughes-Winget rotation of its stress, its smallest
 altitude, its bulk viscosity and its stable step; and, once its stress is known, its nodal
@@ -12,7 +11,9 @@ only) computes every element's values, which the compiler turns into SIMD instru
 across elements.  The scratch holds one row of ``BLOCK`` values per quantity at offsets
 fixed at compile time, so every load and store of the loop lies at a constant distance
 from the others and the compiler can prove the loop free of dependences; it stays in L1
-(``N_ROWS * BLOCK`` doubles, 19 KB).
+(``N_ROWS * BLOCK`` doubles, 19 KB).  What it gains is measured beside adc9e0f in
+``validation/solver_speed`` (``report.md``), what each part still costs in its
+``ablation.md``.
 
 Each element's operations are the ones the scalar pass did, in the same order, so the
 results are the same to the bit where the compiler does not fuse a multiply and an add

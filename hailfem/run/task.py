@@ -2,8 +2,8 @@
 
 A process-pool worker imports the module of the function it is handed; this one loads
 the mesher, the solver and the record format, not the field, statistics and output code of
-the process that hands out the stones (measured on 2 cores: 0.84 s to import against 0.97 s
-for :mod:`hailfem.run.field_run`).
+the process that hands out the stones (``time python -c "import hailfem.run.task"`` on
+the 2-core development machine: 0.84 s, against 0.97 s for :mod:`hailfem.run.field_run`).
 """
 
 from __future__ import annotations
