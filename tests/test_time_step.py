@@ -155,3 +155,58 @@ def test_a_spinning_mass_scaled_stone_spins_about_the_centre_of_the_mass_that_mo
     momentum = (state.nodes.m[:, None] * state.nodes.v).sum(axis=0)
     typical = state.nodes.m.sum() * 300.0 * np.ptp(body.points[:, 0])
     np.testing.assert_allclose(momentum, 0.0, atol=1e-12 * typical)
+
+
+def test_mass_the_held_step_adds_keeps_the_momentum_and_returns_the_energy_it_takes():
+    """The kernel's mass addition: each node's momentum to round-off, its mass up by the
+    share, and the kinetic energy it gives up returned exactly (no energy made)."""
+    from hailfem.fem.forces import _add_mass
+
+    rng = np.random.default_rng(4)
+    m = rng.uniform(1e-6, 2e-6, 10)
+    v = rng.normal(0.0, 30.0, (10, 3))
+    conn = np.array([[1, 4, 7, 9]], dtype=np.uint32)
+    m0, v0 = m.copy(), v.copy()
+    ke0 = 0.5 * np.sum(m[:, None] * v * v)
+    lost = _add_mass(m, v, conn, 0, 3e-7)
+    nodes = conn[0]
+    np.testing.assert_allclose(m[:, None] * v, m0[:, None] * v0, rtol=1e-14, atol=0)
+    np.testing.assert_allclose(m[nodes] - m0[nodes], 3e-7, rtol=1e-9)
+    assert np.array_equal(np.delete(m, nodes), np.delete(m0, nodes))
+    ke1 = 0.5 * np.sum(m[:, None] * v * v)
+    assert lost > 0.0
+    assert ke0 - ke1 == pytest.approx(lost, rel=1e-12)
+
+
+def _held(**kw):
+    settings = SolverSettings.of(**kw)
+    return stone_spec(0.012, speed=100.0, size_factor=8, symmetry="quarter", settings=settings)
+
+
+def test_the_held_step_keeps_the_step_that_the_lower_floor_alone_gives_up():
+    """With the erosion floor at 0.2 alone the pile's flattest elements stay and the step
+    falls far below the default's; held at 0.7 it stays at the default's, the mass it adds
+    within its bound and the energy it takes in the ledger."""
+    default, low, held = (
+        simulate_stone(_held(**kw)).summary
+        for kw in (
+            {},
+            {"distortion_erosion": 0.2},
+            {"distortion_erosion": 0.2, "held_step": 0.7},
+        )
+    )
+    assert low.dt_min_s < 0.5 * default.dt_min_s  # what the held step has to prevent
+    assert held.dt_min_s >= 0.99 * default.dt_min_s
+    assert 0.0 < held.added_mass_fraction <= SolverSettings().time_step.max_added_mass + 1e-12
+    assert held.energies_J["mass_scaling"] > 0.0
+    assert default.energies_J["mass_scaling"] == low.energies_J["mass_scaling"] == 0.0
+    assert held.max_energy_balance_error < 0.01
+    # mass added at constant momentum: the stone's impulse stays its momentum's
+    assert held.impulse_over_momentum == pytest.approx(default.impulse_over_momentum, abs=0.02)
+
+
+def test_a_held_step_at_or_below_the_floor_is_refused():
+    refused = r"--held-step 0\.5 must lie above --distortion-erosion 0\.7"
+    with pytest.raises(UsageError, match=refused):
+        SolverSettings.of(held_step=0.5)
+    assert SolverSettings.of(held_step=0.7, distortion_erosion=0.2).time_step.held_step == 0.7
