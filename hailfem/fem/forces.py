@@ -84,24 +84,6 @@ def _released(phys, solid, conn, e, vol, vol0, jac, sxx, syy, szz, sxy, syz, szx
     return dev + released, counted
 
 
-@njit(inline="always", fastmath=FASTMATH)
-def _add_mass(m, v, conn, e, share):
-    """Add ``share`` kg to each node of ``e`` at constant momentum; returns the kinetic
-    energy that gives up (J)."""
-    lost = 0.0
-    for k in range(4):
-        a = conn[e, k]
-        keep = m[a] / (m[a] + share)
-        lost += (
-            0.5 * m[a] * (v[a, 0] * v[a, 0] + v[a, 1] * v[a, 1] + v[a, 2] * v[a, 2]) * (1.0 - keep)
-        )
-        v[a, 0] *= keep
-        v[a, 1] *= keep
-        v[a, 2] *= keep
-        m[a] += share
-    return lost
-
-
 @njit(**KERNEL)
 def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
     """Add the internal forces at ``x`` (time n+1) to ``f`` and update the element state.
@@ -109,15 +91,10 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
     ``ledger``: also sum the elastic energy the elements hold (a state function, needed
     only where the ledger is read, at the end of an output interval).
 
-    The held step (``control.dt_held`` > 0): an element whose step falls below it takes the
-    mass that brings its step back to it (its nodes' momentum kept) while the budget lasts,
-    else it leaves the mesh as a distorted one; below ``dt_distorted`` it leaves.
-
-    Returns ``(dt_stable, elastic, d_plastic, d_viscous, d_eroded, d_held, n_gone, code,
-    element)``: the smallest element stable step (no safety factor), the elastic energy, this
-    step's plastic and viscous dissipation, eroded energy and the kinetic energy the held
-    step's added mass gave up (J), the number of elements that left the mesh, an error code
-    of :mod:`layout` and the element it names.
+    Returns ``(dt_stable, elastic, d_plastic, d_viscous, d_eroded, n_gone, code, element)``:
+    the smallest element stable step (no safety factor), the elastic energy, this step's
+    plastic and viscous dissipation and eroded energy (J), the number of elements that left
+    the mesh, an error code of :mod:`layout` and the element it names.
     """
     x, v, f = nodes.x, nodes.v, nodes.f
     conn, vol0, rho0, s, sm = elements.conn, elements.vol0, elements.rho0, elements.s, elements.sm
@@ -125,18 +102,14 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
     n_active = elements.n_active[0]
     m_dil, inv4g = solid.m_dil, solid.inv4g
     dt_distorted, dt_collapsed = control.dt_distorted, control.dt_collapsed
-    dt_held, held_budget, held_mass = control.dt_held, control.held_budget, elements.held_mass
     erodes = may_erode(phys.failure)
-    # with the held step an element still below it after taking mass has to leave
-    dt_leave = dt_held if dt_held > 0.0 else dt_distorted
     d_eroded = 0.0
-    d_held = 0.0
 
     code, bad, n_gone, elastic = volumetric_prepass(
         phys.volumetric, solid, nodes, conn, vol0, active, n_active, status, erodes
     )
     if code != L.OK:
-        return 0.0, 0.0, 0.0, 0.0, d_eroded, d_held, n_gone, code, bad
+        return 0.0, 0.0, 0.0, 0.0, d_eroded, n_gone, code, bad
     elastic += failure_prepass(phys.failure, solid, nodes, conn, active, n_active, status)
     crushed_deviator = failed_has_deviator(phys.failure)
     failed_m = failed_wave_modulus(phys.failure, solid)
@@ -174,7 +147,7 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
             det_end = kin[R_DET * BLOCK + j]
             if det_end <= 0.0:
                 if not erodes:
-                    return 0.0, 0.0, 0.0, 0.0, d_eroded, d_held, n_gone, L.INVERTED, e
+                    return 0.0, 0.0, 0.0, 0.0, d_eroded, n_gone, L.INVERTED, e
                 if st == L.ACTIVE or crushed_deviator:
                     # no current volume: what it held, at its reference volume
                     d_eroded += dev_energy(
@@ -315,14 +288,7 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
             sm_new = smv - q_visc
             dvis = -q_visc * tr * vol_mid * dt
 
-            if dt_distorted <= dt_e < dt_held and erodes:
-                extra = rho0[e] * vol0[e] * ((dt_held / dt_e) ** 2 - 1.0)
-                if held_mass[0] + extra <= held_budget:
-                    held_mass[0] += extra
-                    rho0[e] += extra / vol0[e]
-                    d_held += _add_mass(nodes.m, v, conn, e, 0.25 * extra)
-                    dt_e = dt_held
-            if dt_e < dt_leave and erodes:
+            if dt_e < dt_distorted and erodes:
                 status[e] = L.ERODED_DISTORTED
                 n_gone += 1
                 if st == L.ACTIVE:
@@ -339,7 +305,7 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
                 elastic -= counted
                 continue
             if dt_e < dt_collapsed:
-                return 0.0, 0.0, 0.0, 0.0, d_eroded, d_held, n_gone, L.STEP_COLLAPSED, e
+                return 0.0, 0.0, 0.0, 0.0, d_eroded, n_gone, L.STEP_COLLAPSED, e
             if dt_e < dt_min:
                 dt_min = dt_e
 
@@ -375,4 +341,4 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
                     f[node, 0] -= kin[(R_F + 3 * k) * BLOCK + j]
                     f[node, 1] -= kin[(R_F + 3 * k + 1) * BLOCK + j]
                     f[node, 2] -= kin[(R_F + 3 * k + 2) * BLOCK + j]
-    return dt_min, elastic, d_plastic, d_viscous, d_eroded, d_held, n_gone, L.OK, -1
+    return dt_min, elastic, d_plastic, d_viscous, d_eroded, n_gone, L.OK, -1

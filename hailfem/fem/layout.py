@@ -4,13 +4,11 @@ numba freezes module-level integers at compile time, so they cost nothing.
 """
 
 # energy ledger (energy), J; the last slots carry half-step terms between calls and the
-# (constant) kinetic energy of the free particles that no longer take part.  "mass_scaling"
-# is the kinetic energy given up where the held step adds mass at constant momentum.
-E_KINETIC, E_ELASTIC, E_PLASTIC, E_VISCOUS, E_CONTACT, E_ERODED, E_MASS_SCALING = range(7)
-E_EXTERNAL, E_INITIAL = 7, 8
-E_KINETIC_HALF, E_CONTACT_HALF, E_EXTERNAL_HALF, E_KINETIC_ASLEEP = 9, 10, 11, 12
-N_ENERGY = 13
-N_LEDGER = 9
+# (constant) kinetic energy of the free particles that no longer take part
+E_KINETIC, E_ELASTIC, E_PLASTIC, E_VISCOUS, E_CONTACT, E_ERODED, E_EXTERNAL, E_INITIAL = range(8)
+E_KINETIC_HALF, E_CONTACT_HALF, E_EXTERNAL_HALF, E_KINETIC_ASLEEP = 8, 9, 10, 11
+N_ENERGY = 12
+N_LEDGER = 8
 ENERGY_NAMES = (
     "kinetic",
     "elastic",
@@ -18,7 +16,6 @@ ENERGY_NAMES = (
     "viscous",
     "contact",
     "eroded",
-    "mass_scaling",
     "external_work",
     "initial",
 )

@@ -89,15 +89,12 @@ def advance(nodes, elements, solid, control, physics, book, t_stop):
         clock[L.T_NOW] += dt
         # the elastic energy is a state function: summed only on the step the ledger is read
         ledger = clock[L.T_NOW] >= t_stop
-        dt_elem, elastic, d_pl, d_vis, d_er, d_held, n_gone, err, bad = internal_forces(
+        dt_elem, elastic, d_pl, d_vis, d_er, n_gone, err, bad = internal_forces(
             nodes, elements, solid, control, physics, dt, ledger
         )
         energy[L.E_PLASTIC] += d_pl
         energy[L.E_VISCOUS] += d_vis
         energy[L.E_ERODED] += d_er
-        # mass added at constant momentum: the half step's kinetic energy is what remains
-        energy[L.E_MASS_SCALING] += d_held
-        energy[L.E_KINETIC_HALF] -= d_held
         if n_gone > 0:
             n_active = elements.n_active[0]
             j = 0

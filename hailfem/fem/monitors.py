@@ -50,14 +50,13 @@ class Run:
 
 
 def balance_error(energy: np.ndarray) -> float:
-    """Ledger residual (KE + elastic + dissipated + contact + eroded + mass scaling - W - E0)
-    relative to the largest energy in play (the initial energy, or the external work for a
-    body at rest)."""
-    total = energy[L.E_KINETIC : L.E_MASS_SCALING + 1].sum() - energy[L.E_EXTERNAL]
+    """Ledger residual (KE + elastic + dissipated + contact + eroded - W - E0) relative to the
+    largest energy in play (the initial energy, or the external work for a body at rest)."""
+    total = energy[L.E_KINETIC : L.E_ERODED + 1].sum() - energy[L.E_EXTERNAL]
     scale = max(
         energy[L.E_INITIAL],
         abs(energy[L.E_EXTERNAL]),
-        float(np.abs(energy[L.E_KINETIC : L.E_MASS_SCALING + 1]).max()),
+        float(np.abs(energy[L.E_KINETIC : L.E_ERODED + 1]).max()),
         1e-300,
     )
     return float((total - energy[L.E_INITIAL]) / scale)

@@ -72,26 +72,13 @@ class TimeStepOptions:
         "every summary); the distortion floor and the collapse limit, fractions of that step, "
         "rise with it; 1: off",
     )
-    held_step: float = option(
-        0.0,
-        low=0.0,
-        high=1.0,
-        cli="--held-step",
-        help="hold every element's stable step at this fraction of the mesh's initial step by "
-        "adding mass to an element whose step falls below it, at constant momentum (dynamic "
-        "element mass scaling: the kinetic energy it gives up is booked as 'mass_scaling', the "
-        "added mass is in every summary), instead of letting it leave the mesh; it leaves at "
-        "--distortion-erosion, which must then lie below, or once --max-added-mass is spent; "
-        "0: off",
-    )
     max_added_mass: float = option(
         0.01,
         low=0.0,
         high=0.05,
         cli="--max-added-mass",
-        help="largest mass that --mass-scaled-step and --held-step may add together, as a "
-        "fraction of the stone's; an initial step that needs more stops with an error, a held "
-        "step that needs more lets the element leave the mesh",
+        help="largest mass that --mass-scaled-step may add, as a fraction of the stone's; a "
+        "step that needs more stops with an error",
     )
     min_step_ratio: float = option(
         0.01,
@@ -104,12 +91,6 @@ class TimeStepOptions:
 
     def __post_init__(self) -> None:
         validate_options(self)
-        if 0.0 < self.held_step <= self.distortion_erosion:
-            raise UsageError(
-                f"--held-step {self.held_step:g} must lie above --distortion-erosion "
-                f"{self.distortion_erosion:g} (elements between the two take mass, below the "
-                "erosion floor they leave the mesh)"
-            )
 
 
 @dataclass(frozen=True)

@@ -130,7 +130,7 @@ def _summarise(
         n_elements=body.n_elements,
         model_fraction=body.mass_fraction,
         mass_kg=body.full_mass,
-        added_mass_fraction=(state.added_mass_kg + float(state.elements.held_mass[0])) / body.mass,
+        added_mass_fraction=state.added_mass_kg / body.mass,
         simulated_time_ms=state.time * 1e3,
         max_energy_balance_error=float(max(errors, default=0.0)),
         physics=settings.describe(),

@@ -46,29 +46,23 @@ particle left it (N,) s (-1: never): from then on nothing acts on it and it drif
 velocity (:meth:`SolverState.sync_positions` brings ``x`` up to date)."""
 
 Elements = namedtuple(
-    "Elements",
-    ["conn", "vol0", "rho0", "s", "sm", "status", "active", "n_active", "scratch", "held_mass"],
+    "Elements", ["conn", "vol0", "rho0", "s", "sm", "status", "active", "n_active", "scratch"]
 )
 Elements.__doc__ = """Element arrays (E elements): connectivity (E, 4) uint32, reference
 volume (E,) m^3, reference density (E,) kg/m^3 (the body's, above it where mass scaling
 added mass), deviatoric Cauchy stress (E, 6) and mean stress (E,) Pa, status (E,) int8
 (:mod:`layout`), live elements ``active[:n_active[0]]`` (E,) uint32 with the count in
 ``n_active`` (1,) int64; the element pass's scratch for one block of elements
-(:func:`block.scratch_size`,) (:mod:`block`); the mass the held step has added so far (1,)
-kg."""
+(:func:`block.scratch_size`,) (:mod:`block`)."""
 
 Solid = namedtuple("Solid", ["bulk", "shear", "density", "m_dil", "inv4g"])
 Solid.__doc__ = """Elastic constants: bulk and shear modulus (Pa), the body's density (kg/m^3;
 without mass scaling: the element loop reads each element's own, ``Elements.rho0``),
 dilatational modulus K + 4G/3 (Pa), 1 / 4G (1/Pa)."""
 
-Control = namedtuple(
-    "Control",
-    ["safety", "dt_ref", "dt_distorted", "dt_collapsed", "gravity", "dt_held", "held_budget"],
-)
+Control = namedtuple("Control", ["safety", "dt_ref", "dt_distorted", "dt_collapsed", "gravity"])
 Control.__doc__ = """Safety factor; the mesh's initial stable step and the element steps below
-which an element erodes or the run stops (s); gravity (m/s^2); the element step the held
-step keeps by adding mass (s; 0: off) and the mass it may add (kg)."""
+which an element erodes or the run stops (s); gravity (m/s^2)."""
 
 Book = namedtuple("Book", ["clock", "energy", "info", "out_t", "out_f"])
 Book.__doc__ = """Clock (N_CLOCK,), energy ledger (N_ENERGY,), info (N_INFO,) int64 (slots in
@@ -232,8 +226,6 @@ def build_state(
         ts.distortion_erosion * dt_ref,
         ts.min_step_ratio * dt_ref,
         float(settings.run.gravity),
-        ts.held_step * dt_ref,
-        max(ts.max_added_mass * body.mass - added, 0.0),
     )
     g_mod = material.shear_modulus
     solid = Solid(
@@ -277,7 +269,6 @@ def build_state(
             np.arange(e, dtype=np.uint32),
             np.array([e], dtype=np.int64),
             np.zeros(scratch_size()),
-            np.zeros(1),
         ),
         solid=solid,
         control=control,
