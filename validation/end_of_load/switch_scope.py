@@ -15,12 +15,11 @@ A diagnosis for issue 17 item 2 (the scope of the switch), not a check.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
-from hailfem.validation import markdown_table, study_module
+from hailfem.validation import markdown_table, study_module, write_results
 
 HERE = Path(__file__).resolve().parent
 RULES = {"default": {}, "forecast": {"end_rule": "forecast"}}
@@ -97,8 +96,7 @@ def main(argv=None) -> dict:
             rows,
         ),
     ]
-    (HERE / "switch_scope.json").write_text(json.dumps(out, indent=1) + "\n")
-    (HERE / "switch_scope.md").write_text("\n".join(lines) + "\n")
+    write_results(HERE, out, "\n".join(lines) + "\n", stem="switch_scope")
     print("\n".join(lines))
     return out
 

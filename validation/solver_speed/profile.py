@@ -26,6 +26,8 @@ import tempfile
 from collections import Counter
 from pathlib import Path
 
+from hailfem.validation import write_results
+
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 FEM_CACHE = ROOT / "hailfem" / "fem" / "__pycache__"
@@ -189,8 +191,7 @@ def main(argv=None) -> dict:
         for r in rows
         if r["share"] >= 0.002
     ]
-    (HERE / "profile.json").write_text(json.dumps(res, indent=1) + "\n")
-    (HERE / "profile.md").write_text("\n".join(lines) + "\n")
+    write_results(HERE, res, "\n".join(lines) + "\n", stem="profile")
     print("\n".join(lines))
     return res
 

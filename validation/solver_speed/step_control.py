@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hailfem.validation import write_results
+
 HERE = Path(__file__).resolve().parent
 RATIOS = (1.0, 0.5, 0.25, 0.1)  # crushed wave modulus over intact
 
@@ -136,8 +138,7 @@ def main(argv=None) -> dict:
             + " | ".join(f"{est[str(r)]:.0f}" for r in RATIOS)
             + " |"
         )
-    (HERE / "step_control.json").write_text(json.dumps(out, indent=1) + "\n")
-    (HERE / "step_control.md").write_text("\n".join(lines) + "\n")
+    write_results(HERE, out, "\n".join(lines) + "\n", stem="step_control")
     print("\n".join(lines))
     return {"cases": out}
 
