@@ -7,12 +7,14 @@ a stone's difference carries its one-run scatter (a few per cent, ``validation/m
 the mean over the six is the field's.  A diagnosis beside ``run.py``, not a check.
 
     python validation/time_step/s0.py [--floor 0.3] [--workers 2]
+
+(``s0.md``; another floor writes ``s0_floor<F>.md``, e.g. 0.5, the highest floor that keeps
+every class of ``run.py`` within 5 % of the converged one.)
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -28,7 +30,7 @@ def main(argv=None) -> dict:
     from hailfem.field.io import paper_field_s0
     from hailfem.run.specs import field_stone_specs
     from hailfem.stone.spec import StoneModel
-    from hailfem.validation import markdown_table, study_module
+    from hailfem.validation import markdown_table, study_module, write_results
 
     case = study_module("time_step")
     tip = case.tippmann()
@@ -79,8 +81,8 @@ def main(argv=None) -> dict:
             rows,
         )
     )
-    (HERE / "s0.json").write_text(json.dumps(res, indent=1, default=float) + "\n")
-    (HERE / "s0.md").write_text(text)
+    # the converged floor's pair is s0.json/md; any other floor writes its own beside it
+    write_results(HERE, res, text, stem="s0" if a.floor == 0.3 else f"s0_floor{a.floor:g}")
     print(text)
     return res
 
