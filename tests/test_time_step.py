@@ -161,8 +161,8 @@ def test_a_spinning_mass_scaled_stone_spins_about_the_centre_of_the_mass_that_mo
 def test_the_crushed_default_s_step_sits_at_its_distortion_floor(floor):
     """What --distortion-erosion's help and validation/solver_speed/step_control.md say: the
     pile's flattest elements pin the step at the floor for the whole impact (the mean step
-    over the first within 0.01 of it; 0.700 and 0.501 measured), so the floor, not the
-    crushed phase's stiffness, sets the step count."""
+    over the largest, the first, within 0.01 of it; 0.700 and 0.501 measured): the step
+    reaches the floor early and stays there."""
     settings = SolverSettings.of(distortion_erosion=floor)
     spec = stone_spec(0.012, speed=100.0, size_factor=8, symmetry="quarter", settings=settings)
     s = simulate_stone(spec).summary

@@ -1,11 +1,12 @@
 """Where the compiled time loop spends its time: samples per compiled function.
 
 ``perf record`` (software clock, no hardware counters needed) samples a process that runs
-stones one after another on one thread with warm kernels; the samples taken while each
-stone's solver runs are attributed to the functions of the fused time loop's object code
-(numba's cached ``loop.advance`` object: the time loop, the element pass, the block
-kinematics and forces, inlined stages included) by the symbol table of that object, or to
-the shared library they fell in (``libm``: the logarithms the stages call).  Its default
+stones one after another on one thread with warm kernels; the samples taken inside the calls
+of the compiled loop (each call timed: the solver's own time) are attributed to the
+functions of the fused time loop's object code (numba's cached ``loop.advance`` object, the
+one whose symbol the process ran: the time loop, the element pass, the block kinematics and
+forces, inlined stages included) by that object's symbol table, or to the shared library
+they fell in (``libm``: the log, log10, acos and cos the stages call).  Its default
 stones are the paper's S0 field with the default options, the work field runs are made
 of.  A diagnosis for issue 17 (what the next speed-up should aim at), not a check.
 
@@ -17,6 +18,7 @@ Needs Linux ``perf`` and binutils' ``nm``.
 from __future__ import annotations
 
 import argparse
+import bisect
 import json
 import re
 import shutil
@@ -32,8 +34,8 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 FEM_CACHE = ROOT / "hailfem" / "fem" / "__pycache__"
 
-# runs in the sampled process: each S0 stone twice (the first loads the kernels), the solver
-# window of the second on the monotonic clock perf stamps its samples with
+# runs in the sampled process: each S0 stone twice (the first loads the kernels); every call
+# of the compiled loop in the second is a window, on the monotonic clock perf stamps with
 _CHILD = r"""
 import json, sys, time
 from hailfem.field.io import paper_field_s0
@@ -41,19 +43,27 @@ from hailfem.run.specs import field_stone_specs
 from hailfem.stone.spec import StoneModel
 from hailfem.stone.simulate import simulate_stone
 import hailfem.fem.loop as loop
+import hailfem.fem.solve as solve
 specs = field_stone_specs(paper_field_s0(), StoneModel())
+windows = []
+def timed(*args):
+    t0 = time.monotonic()
+    code = loop.advance(*args)
+    windows.append((t0, time.monotonic()))
+    return code
 out = []
 for i in json.loads(sys.argv[1]):
     simulate_stone(specs[i])
+    solve.advance, start = timed, len(windows)
     r = simulate_stone(specs[i])
-    t1 = time.monotonic()
+    solve.advance = loop.advance
     s = r.summary
-    # the solver's own time is the end of the window; mesh reading and set-up come first
-    out.append({"stone": i, "end": t1, "element_cycles": s.element_cycles,
+    out.append({"stone": i, "windows": windows[start:], "element_cycles": s.element_cycles,
                 "solver_time_s": s.solver_time_s})
 cres = next(iter(loop.advance.overloads.values()))
-base = cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name)
-print(json.dumps({"stones": out, "advance": base}))
+name = cres.fndesc.llvm_func_name
+base = cres.library.get_pointer_to_function(name)
+print(json.dumps({"stones": out, "advance": base, "symbol": name}))
 """
 
 
@@ -70,23 +80,25 @@ def _demangle(sym: str) -> str:
     return ("wrapper " if (m and m.group(1)) or sym.startswith("cfunc.") else "") + name
 
 
-def _functions() -> list[tuple[int, int, str]]:
-    """``(offset, size, name)`` of the functions in the cached object of ``loop.advance``."""
-    files = sorted(FEM_CACHE.glob("loop.advance-*.nbc"), key=lambda p: p.stat().st_mtime)
-    if not files:
-        sys.exit("no cached loop.advance kernel in hailfem/fem/__pycache__: run a stone first")
-    data = files[-1].read_bytes()
-    start = data.find(b"\x7fELF")
-    with tempfile.NamedTemporaryFile(suffix=".o") as obj:
-        obj.write(data[start:])
-        obj.flush()
-        nm = subprocess.run(["nm", "-S", obj.name], capture_output=True, text=True, check=True)
-    out = []
-    for line in nm.stdout.splitlines():
-        f = line.split()
-        if len(f) == 4 and f[2] in "TtWw":
-            out.append((int(f[0], 16), int(f[1], 16), _demangle(f[3])))
-    return sorted(out)
+def _functions(symbol: str) -> list[tuple[int, int, str]]:
+    """``(offset from the time loop, size, name)`` of the functions in numba's cached object
+    of ``loop.advance`` whose time-loop symbol is ``symbol`` (the one the sampled process
+    ran: the cache keeps objects of earlier sources beside it)."""
+    for path in sorted(FEM_CACHE.glob("loop.advance-*.nbc")):
+        data = path.read_bytes()
+        with tempfile.NamedTemporaryFile(suffix=".o") as obj:
+            obj.write(data[data.find(b"\x7fELF") :])
+            obj.flush()
+            nm = subprocess.run(["nm", "-S", obj.name], capture_output=True, text=True)
+        symbols = [line.split() for line in nm.stdout.splitlines()]
+        symbols = [f for f in symbols if len(f) == 4 and f[2] in "TtWw"]
+        loop_at = [int(f[0], 16) for f in symbols if f[3] == symbol]
+        if loop_at:
+            # one code section in these objects: symbol values are offsets in it
+            return sorted(
+                (int(f[0], 16) - loop_at[0], int(f[1], 16), _demangle(f[3])) for f in symbols
+            )
+    sys.exit("the time loop that ran is not in hailfem/fem/__pycache__: run a stone first")
 
 
 def main(argv=None) -> dict:
@@ -131,20 +143,22 @@ def main(argv=None) -> dict:
             text=True,
             check=True,
         ).stdout
-    functions = _functions()
+    functions = _functions(info["symbol"])
     base = info["advance"]
-    end = max(o + s for o, s, _ in functions)
-    windows = [(s["end"] - s["solver_time_s"], s["end"]) for s in info["stones"]]
+    start, end = min(o for o, _, _ in functions), max(o + s for o, s, _ in functions)
+    windows = sorted(tuple(w) for s in info["stones"] for w in s["windows"])
+    starts = [w[0] for w in windows]
     counts: Counter = Counter()
     for line in script.splitlines():
         f = line.split()
         if len(f) < 4:
             continue
         t = float(f[1].rstrip(":"))
-        if not any(t0 <= t <= t1 for t0, t1 in windows):
+        k = bisect.bisect_right(starts, t) - 1
+        if k < 0 or t > windows[k][1]:
             continue
         ip = int(f[2], 16) - base
-        if 0 <= ip < end:
+        if start <= ip < end:
             name = next(
                 (n for o, s, n in functions if o <= ip < o + s), "loop object, between functions"
             )
@@ -169,7 +183,11 @@ def main(argv=None) -> dict:
         for k, v in counts.most_common()
     ]
     res = {
-        "stones": info["stones"],
+        # each stone's calls of the loop, counted (their times are only the samples' filter)
+        "stones": [
+            {**{k: v for k, v in s.items() if k != "windows"}, "calls": len(s["windows"])}
+            for s in info["stones"]
+        ],
         "samples": total,
         "rows": rows,
         "solver_time_s": solver,
@@ -180,8 +198,11 @@ def main(argv=None) -> dict:
         "",
         f"`python validation/solver_speed/profile.py --stones {a.stones} "
         f"--frequency {a.frequency}`: "
-        f"{total} samples of the solver windows ({solver:.2f} s, {cycles:.3g} element-cycles, "
-        f"{solver / cycles * 1e9:.1f} ns per element-cycle overall).",
+        f"{total} samples inside the compiled loop's calls ({solver:.2f} s, "
+        f"{cycles:.3g} element-cycles, "
+        f"{solver / cycles * 1e9:.1f} ns per element-cycle overall).  The shares are the "
+        "measurement: the absolute times move with the state of a shared machine (compare "
+        "them with validation/solver_speed's, run side by side).",
         "",
         "| where | samples | share | ns per element-cycle |",
         "|---|---|---|---|",

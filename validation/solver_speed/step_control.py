@@ -7,9 +7,11 @@ density; the bulk viscosity's share is left out, so these are upper bounds of th
 element steps), the smallest over intact and over crushed elements, and the step the run
 took.  From those it estimates how many steps the same trajectory would take if crushed
 ice had a wave modulus ``r`` times intact ice's (its step ``h / (c sqrt r)``), with the
-intact elements, the contact and the distortion floor unchanged: an upper bound of what
-crushed ice's own stiffness could save, before any such model is built (its effect on the
-peaks is not estimated here).  A diagnosis, not a check.
+intact elements, the contact and the distortion floor unchanged: each interval's steps
+scaled by its smallest element step over the one it would have (exact at r = 1), an
+estimate of what crushed ice's own stiffness could save before any such model is built,
+on the assumption that the trajectory stays the same (its effect on the peaks is not
+estimated).  A diagnosis, not a check.
 
     python validation/solver_speed/step_control.py [--k 20]
 """
@@ -29,8 +31,8 @@ RATIOS = (1.0, 0.5, 0.25, 0.1)  # crushed wave modulus over intact
 
 
 class StepControl:
-    """Per output interval: the run's step and the smallest elastic steps (s) of the intact
-    and the crushed elements."""
+    """Per output interval: the time (s), the steps taken so far, and the smallest elastic
+    steps (s) of the intact and the crushed elements."""
 
     def __init__(self):
         self.rows: list[tuple[float, float, float, float]] = []
@@ -61,7 +63,7 @@ class StepControl:
         self.rows.append(
             (
                 st.time,
-                float(st.clock[L.DT_NEW]),
+                float(st.clock[L.STEP]),
                 float(intact.min()) if intact.size else np.inf,
                 float(crushed.min()) if crushed.size else np.inf,
             )
@@ -90,25 +92,23 @@ def main(argv=None) -> dict:
     for name, spec in _cases(a.k):
         mon = StepControl()
         r = simulate_stone(spec, [mon])
-        t, step, intact, crushed = (np.array(c) for c in zip(*mon.rows, strict=True))
-        interval = np.diff(t, prepend=0.0)
-        # the run's step over the elements' elastic bound: safety factor, viscosity, contact
+        t, taken, intact, crushed = (np.array(c) for c in zip(*mon.rows, strict=True))
+        interval, steps_in = np.diff(t, prepend=0.0), np.diff(taken, prepend=0.0)
         base = np.minimum(intact, crushed)
-        factor = np.median(step / base)
         steps = {}
         for ratio in RATIOS:
             bound = np.minimum(intact, crushed / np.sqrt(ratio))
-            steps[str(ratio)] = float(np.sum(interval / (factor * bound)))
+            steps[str(ratio)] = float(np.sum(steps_in * base / bound))
         crushed_sets = float(np.sum(interval[crushed < intact]) / t[-1])
-        # the run's mean step and the intact elements' bound, over their values at the start
+        # the run's mean step over its largest, the intact elements' lowest bound over its
+        # value at the first output interval
         mean_step = t[-1] / r.summary.steps
         row = {
             "case": name,
             "steps_run": r.summary.steps,
             "simulated_ms": t[-1] * 1e3,
             "time_crushed_controls": crushed_sets,
-            "step_over_elastic_bound": float(factor),
-            "mean_step_over_first": float(mean_step / step[0]),
+            "mean_step_over_largest": float(mean_step / r.summary.dt_max_s),
             "intact_bound_lowest_over_first": float(np.min(intact) / intact[0]),
             "estimated_steps": steps,
         }
@@ -120,10 +120,12 @@ def main(argv=None) -> dict:
         f"`python validation/solver_speed/step_control.py --k {a.k}`.  Per output interval: "
         "the smallest elastic step h / c over intact and over crushed elements; the steps "
         "the same trajectory would take if crushed ice's wave modulus were r times intact "
-        "ice's (intact elements, contact and safety factor unchanged: an upper bound of the "
-        "saving, peaks not estimated).",
+        "ice's (intact elements, contact and safety factor unchanged; each interval's steps "
+        "scaled by its smallest element step over the one it would have; the same trajectory "
+        "assumed, peaks not estimated).  'Crushed elements set the step' compares elastic "
+        "steps without the bulk viscosity: where both sit at the floor it is close to a tie.",
         "",
-        "| case | steps (run) | simulated ms | mean step over the first | intact elements' "
+        "| case | steps (run) | simulated ms | mean step over the largest | intact elements' "
         "lowest bound over their first | crushed elements set the step, share of time | "
         + " | ".join(f"steps estimated, r = {r}" for r in RATIOS)
         + " |",
@@ -133,7 +135,7 @@ def main(argv=None) -> dict:
         est = row["estimated_steps"]
         lines.append(
             f"| {row['case']} | {row['steps_run']} | {row['simulated_ms']:.3f} | "
-            f"{row['mean_step_over_first']:.2f} | {row['intact_bound_lowest_over_first']:.2f} | "
+            f"{row['mean_step_over_largest']:.2f} | {row['intact_bound_lowest_over_first']:.2f} | "
             f"{row['time_crushed_controls']:.0%} | "
             + " | ".join(f"{est[str(r)]:.0f}" for r in RATIOS)
             + " |"

@@ -8,8 +8,9 @@ the mean over the six is the field's.  A diagnosis beside ``run.py``, not a chec
 
     python validation/time_step/s0.py [--floor 0.3] [--workers 2]
 
-(``s0.md``; another floor writes ``s0_floor<F>.md``, e.g. 0.5, the highest floor that keeps
-every class of ``run.py`` within 5 % of the converged one.)
+(``s0.md``; another floor writes ``s0_floor<F>.md``, e.g. 0.5, whose paired means are within
+5 % of the converged floor on every class of ``run.py``, S0 stone 0 at -4.9 % +- 0.8 %;
+``run.py``'s own choice, which also counts two standard errors, is 0.4.)
 """
 
 from __future__ import annotations
