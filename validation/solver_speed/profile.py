@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import bisect
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -134,7 +135,7 @@ def main(argv=None) -> dict:
             text=True,
             check=True,
             cwd=ROOT,
-            env={**__import__("os").environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+            env={**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
         )
         info = json.loads(child.stdout.strip().splitlines()[-1])
         script = subprocess.run(

@@ -24,24 +24,19 @@ from pathlib import Path
 
 import numpy as np
 
+from hailfem.fem.monitors import Monitor
 from hailfem.validation import write_results
 
 HERE = Path(__file__).resolve().parent
 RATIOS = (1.0, 0.5, 0.25, 0.1)  # crushed wave modulus over intact
 
 
-class StepControl:
+class StepControl(Monitor):
     """Per output interval: the time (s), the steps taken so far, and the smallest elastic
     steps (s) of the intact and the crushed elements."""
 
     def __init__(self):
         self.rows: list[tuple[float, float, float, float]] = []
-
-    def start(self, run) -> None:
-        pass
-
-    def finish(self, run) -> None:
-        pass
 
     def check(self, run) -> None:
         from hailfem.fem import layout as L
