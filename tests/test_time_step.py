@@ -115,7 +115,7 @@ def test_mass_scaling_beyond_its_bound_stops_with_a_message():
 @pytest.mark.xfail(
     strict=True,
     raises=AssertionError,
-    reason="validation/time_step: the default's 50 us-mean peak of S0 stone 0 is -10.7 % from "
+    reason="validation/time_step: the default's 50 us-mean peak of S0 stone 0 is -11.5 % from "
     "the converged distortion floor (0.2) at k = 20 over six meshes, -6.7 % here (k = 10, "
     "four meshes): the floor erodes the crushed pile that carries the load",
 )

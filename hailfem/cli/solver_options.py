@@ -51,7 +51,7 @@ def add_solver_options(p: argparse.ArgumentParser) -> None:
     for name, slot in MODEL_SLOTS.items():
         owners = _owners(slot)
         for m in models.MODELS[slot].values():
-            default = getattr(_D, name) if isinstance(getattr(_D, name), m.options) else None
+            default = getattr(_D, name) if type(getattr(_D, name)) is m.options else None
             notes = {
                 k: f"{slot} models {', '.join(v)}"
                 for k, v in owners.items()

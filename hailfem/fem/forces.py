@@ -53,6 +53,7 @@ from hailfem.fem.energy import dev_energy
 from hailfem.fem.models.stages import (
     bulk_viscosity,
     deviatoric_stress,
+    enter_floor,
     failed_deviator,
     failed_disperses,
     failed_energy,
@@ -62,6 +63,9 @@ from hailfem.fem.models.stages import (
     failed_mean_stress,
     failed_wave_modulus,
     failure_prepass,
+    floored_disperses,
+    floored_pressure,
+    keeps_floored,
     mark_failed,
     may_erode,
     mean_stress,
@@ -113,6 +117,7 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
     elastic += failure_prepass(phys.failure, solid, nodes, conn, active, n_active, status)
     crushed_deviator = failed_has_deviator(phys.failure)
     failed_m = failed_wave_modulus(phys.failure, solid)
+    plateau = keeps_floored(phys.failure)  # a constant: the floored branches compile away
 
     dt_min = np.inf
     d_plastic = 0.0
@@ -275,8 +280,15 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
                     )
                     if deps > 0.0:
                         dpl = vol_mid * y_mean * deps
+            elif plateau and st == L.FLOORED:
+                if floored_disperses(phys.failure, e, vol_end):
+                    status[e] = L.ERODED_DISPERSED
+                    n_gone += 1
+                    continue
 
-            if st == st_start:  # the block computed them with this status's wave modulus
+            if plateau and st == L.FLOORED:
+                q_visc, dt_e = 0.0, np.inf  # no stiffness of its own: it sets no step
+            elif st == st_start:  # the block computed them with this status's wave modulus
                 q_visc = kin[R_Q_VISC * BLOCK + j]
                 dt_e = kin[R_DT * BLOCK + j]
             else:  # it failed in this step
@@ -288,6 +300,27 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
             sm_new = smv - q_visc
             dvis = -q_visc * tr * vol_mid * dt
 
+            if plateau and st == L.FAILED and dt_e < dt_distorted:
+                status[e] = L.FLOORED
+                gone, counted = enter_floor(
+                    phys.failure, solid, conn, e, vol_end, vol0[e], jac_e, smv
+                )
+                if crushed_deviator:
+                    gone += dev_energy(vol_end, inv4g, sxx, syy, szz, sxy, syz, szx)
+                d_eroded += gone
+                elastic -= counted
+                st = L.FLOORED
+                sxx = syy = szz = sxy = syz = szx = 0.0
+                dpl = 0.0
+                q_visc, dt_e = 0.0, np.inf
+            if plateau and st == L.FLOORED:
+                # resists compression with its plateau pressure, carries nothing in expansion:
+                # the work done on it is dissipated
+                sm_new = -floored_pressure(phys.failure, conn, e) if tr < 0.0 else 0.0
+                # the work its stress did over the step: the old and new stress, trapezoidal
+                sm_old = sm[e] if st_start == L.FLOORED else sm_new
+                dpl = 0.5 * (sm_old + sm_new) * tr * vol_mid * dt
+                dvis = 0.0
             if dt_e < dt_distorted and erodes:
                 status[e] = L.ERODED_DISTORTED
                 n_gone += 1
@@ -318,6 +351,8 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
             elif st == L.ACTIVE:
                 elastic += dev_energy(vol_end, inv4g, sxx, syy, szz, sxy, syz, szx)
                 elastic += volumetric_energy(phys.volumetric, solid, vol0[e], jac_e)
+            elif plateau and st == L.FLOORED:
+                pass  # holds no energy
             else:
                 elastic += failed_energy(phys.failure, solid, e, vol0[e], jac_e)
                 if crushed_deviator:

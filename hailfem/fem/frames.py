@@ -1,11 +1,12 @@
 """ParaView output: a VTU file per frame and a ``.pvd`` index, written by a monitor.
 
 Point data: displacement, velocity (m, m/s).  Cell data: von Mises stress,
-pressure (Pa, positive in compression), plastic strain, failed and eroded flags, and
-``status``, the element's fate (0 intact, 1 failed, 2 eroded by tension, 3 eroded as too
-distorted, 4 eroded as inverted: :data:`hailfem.fem.layout.STATUS_NAMES`).  Eroded
-elements stay in the file with ``eroded = 1`` (threshold them away in ParaView); nodes
-left without elements are written as vertex cells, so the debris stays visible.
+pressure (Pa, positive in compression), plastic strain, failed (crushed or floored) and
+eroded flags, and ``status``, the element's fate (0 intact, 1 failed, 2 floored, 3 eroded
+by tension, 4 eroded as too distorted, 5 eroded as inverted, 6 dispersed:
+:data:`hailfem.fem.layout.STATUS_NAMES`).  Eroded elements stay in the file with ``eroded =
+1`` (threshold them away in ParaView); nodes left without elements are written as vertex
+cells, so the debris stays visible.
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ def frame_mesh(run: Run):
         )
     )
     eroded = (st.status >= L.GONE).astype(np.int8)
-    failed = (st.status == L.FAILED).astype(np.int8)
+    failed = ((st.status == L.FAILED) | (st.status == L.FLOORED)).astype(np.int8)
     connected = np.zeros(len(st.x), dtype=bool)
     connected[st.conn[st.active[: st.n_active]].ravel()] = True
     free = np.nonzero(~connected)[0]

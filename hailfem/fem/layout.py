@@ -24,12 +24,14 @@ ENERGY_NAMES = (
 T_NOW, DT_OLD, DT_NEW, STEP, DT_SMALLEST, DT_LARGEST = range(6)
 N_CLOCK = 6
 
-# element status: intact, failed (crushed ice, still in the mesh), or gone, and why
-ACTIVE, FAILED, ERODED, ERODED_DISTORTED, ERODED_INVERTED, ERODED_DISPERSED = range(6)
+# element status: intact, failed (crushed ice, still in the mesh), floored (crushed ice past
+# the distortion floor, kept as a compression-only plateau), or gone, and why
+ACTIVE, FAILED, FLOORED, ERODED, ERODED_DISTORTED, ERODED_INVERTED, ERODED_DISPERSED = range(7)
 GONE = ERODED  # status >= GONE: the element has left the mesh (its mass stays as debris)
 STATUS_NAMES = (
     "intact",
     "failed",
+    "floored",
     "eroded_tension",
     "eroded_distortion",
     "eroded_inverted",

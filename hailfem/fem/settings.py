@@ -60,7 +60,7 @@ class TimeStepOptions:
         "the flattest elements of the crushed pile otherwise set the step. The run's step sits "
         "at this floor: a lower one costs steps and keeps more of the pile, which carries "
         "load on fast flat stones (validation/time_step: their 50 us-mean peaks rise until "
-        "0.3)",
+        "0.3); --failure crush-plateau keeps that pile as a compression-only plateau instead",
     )
     mass_scaled_step: float = option(
         1.0,

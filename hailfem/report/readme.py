@@ -272,6 +272,15 @@ def _floor_row() -> str:
         if best
         else "no floor above 0.2 is within 5 % of it on every class"
     )
+    plateau = "crush-plateau"
+    own_plateau = [c for c in res["checks"] if c["kind"] == "target" and c["scope"] != "default"]
+    own_plateau = [c for c in own_plateau if c["scope"].get("failure") == plateau]
+    plateau_misses = [c for c in own_plateau if not c["passed"]]
+    plateau_text = (
+        f"**not met** on {len(plateau_misses)} of {len(own_plateau)} class peaks: <= 5 %"
+        if plateau_misses
+        else "met: <= 5 % on every class"
+    )
     return (
         f"| distortion floor | {ts.distortion_erosion:g} of the initial step | the run's step "
         f"sits at it (mean step over the first: {sat['0.9']:.2f} at 0.9, {sat['0.2']:.2f} at "
@@ -289,7 +298,12 @@ def _floor_row() -> str:
         f"{farthest('mass-scaled step 1.5')}; with the floor held it costs "
         f"{v[held]['element_cycles_ratio_mean']:.2f} x and moves {len(v[held]['moves'])} class "
         f"peaks beyond 3 standard errors and 1 % against the default (largest "
-        f"{_pct(largest_held['mean'])} +- {100 * largest_held['se']:.1f} %) "
+        f"{_pct(largest_held['mean'])} +- {100 * largest_held['se']:.1f} %). The crushed pile "
+        f"kept past the floor as a compression-only plateau (`--failure {plateau}`), against "
+        f"the same converged floor: at the default's floor {span(plateau)} ({plateau_text}) at "
+        f"{v[plateau]['element_cycles_ratio_mean']:.2f} x the default's element-cycles; at 0.9 "
+        f"{span(plateau + ', floor 0.9')} at "
+        f"{v[plateau + ', floor 0.9']['element_cycles_ratio_mean']:.2f} x "
         "([time_step](validation/time_step/report.md)) |"
     )
 

@@ -16,7 +16,10 @@ different meshes (``validation/mesh_scatter``'s k (1 + d)):
 * element mass scaling (``--mass-scaled-step R``): the elements whose step is below R times
   the smallest get the density that puts them at R times it (added mass in every summary,
   at most 1 % of the stone), so the floor, a fraction of the initial step, rises with it;
-  and the same mass with the floor held where the default has it.
+  and the same mass with the floor held where the default has it;
+* the crushed pile kept past the floor (failure model ``crush-plateau``: an element at the
+  floor stays as a compression-only plateau at the pile's pressure, with no step of its
+  own) at the default's floor and at 0.9.
 
 Every comparison is paired, mesh by mesh, in the filtered and the 50 us-mean peak, so that
 the mesh scatter of the crushed pile (a few per cent per run) is not read as an effect.
@@ -26,8 +29,10 @@ Checks: the default against the converged floor within issue 17's 5 % (targets);
 floor on the 0.2 floor's plateau (the reference is converged; nothing below 0.2 is run, so
 "converged" rests on 0.3 against 0.2); the raised steps (floor 0.9, mass-scaled step 1.5)
 must miss that 5 % somewhere, else the default's check could not rule out a floor
-(evidence).  Each run's mean step over its largest shows where the step sat, and steps per
-simulated time the step's own effect apart from a run that ends earlier.
+(evidence); crush-plateau at the default's floor against the same converged floor of
+``crush`` within the same 5 % (targets of that model).  Each run's mean step over its
+largest shows where the step sat, and steps per simulated time the step's own effect apart
+from a run that ends earlier.
 
     python validation/time_step/run.py [--workers N] [--classes NAME ...] [--recheck]
 
@@ -63,6 +68,10 @@ CANDIDATES = {
     # the same added mass with the distortion floor held where the default has it (0.7 of
     # the unscaled step): what the mass alone does to the peaks and the step
     "mass-scaled step 1.5, floor held": {"mass_scaled_step": 1.5, "distortion_erosion": 0.7 / 1.5},
+    # the crushed pile kept past the floor as a compression-only plateau (failure model
+    # crush-plateau): at the default's floor, and at 0.9
+    "crush-plateau": {"failure": "crush-plateau"},
+    "crush-plateau, floor 0.9": {"failure": "crush-plateau", "distortion_erosion": 0.9},
 }
 PEAKS = {"filtered": "peak_filtered_kN", "50 us mean": "peak_mean50us_kN"}
 N_SE = 3.0  # a paired difference within three standard errors is not told from scatter
@@ -72,6 +81,7 @@ ACCURACY = 0.05  # issue 17: the default within 5 % for every class
 CONVERGED = "distortion limit 0.2"
 PLATEAU_PROBE = "distortion limit 0.3"
 EVIDENCE = ("distortion limit 0.9", "mass-scaled step 1.5")
+PLATEAU = "crush-plateau"  # held to the same 5 % at the default's floor
 
 
 def paired(values: list[float], reference: list[float]) -> dict:
@@ -206,6 +216,18 @@ def evaluate(res: dict, check: Check) -> dict:
                 reason="the default is held to the 0.2 floor only if a lower floor no longer "
                 "moves the peaks; differences under 1 % are inside issue 17's 5 % with room",
                 scope=dict(CANDIDATES[PLATEAU_PROBE]),
+            )
+            d = ref[PLATEAU]
+            check(
+                f"{name}: {label} peak, crush-plateau at the default's distortion floor (0.7) "
+                "against the converged floor (crush, 0.2), paired over six meshes",
+                measured(d) and abs(d["mean"]) <= ACCURACY,
+                f"{d['mean']:+.1%} (standard error {d['se']:.1%})",
+                f"within {ACCURACY:.0%}",
+                reason="issue 17's 5 % for the pile kept past the floor; the default (crush at "
+                "the same floor) misses it on the fast flat classes, so the check tells the two "
+                "apart",
+                scope=dict(CANDIDATES[PLATEAU]),
             )
     res["verdicts"] = verdicts(res)
     res["cheapest_floor_within_accuracy"] = cheapest_floor(res)

@@ -22,6 +22,7 @@ _MODULES = (
     "erosion",
     "crushing",
     "crushed_ice",
+    "crushed_plateau",
     "no_failure",
     "bulk_viscosity",
     "kinematic_contact",
@@ -54,6 +55,6 @@ def model_of(options) -> Model:
     """The model whose options ``options`` are."""
     for models in MODELS.values():
         for m in models.values():
-            if isinstance(options, m.options):
+            if type(options) is m.options:  # a model's options may extend another's
                 return m
     raise TypeError(f"{type(options).__name__} are no registered model's options")

@@ -38,6 +38,7 @@ from hailfem.data import load_json
 from hailfem.fem import layout as L
 from hailfem.fem.energy import u_vol
 from hailfem.fem.models.base import Model, PackContext
+from hailfem.fem.models.no_failure import LEAVES_AT_FLOOR
 from hailfem.fem.models.nodal_pressure import _det6
 from hailfem.fem.models.stages import yield_floor, yield_stress
 from hailfem.fem.models.von_mises import radial_return
@@ -357,6 +358,7 @@ MODEL = Model(
         "failed_energy": failed_energy,
         "failed_leave": failed_leave,
         "failed_inverted": failed_inverted,
+        **LEAVES_AT_FLOOR,
     },
     doc="cracks grow at the crack speed under principal tension; crushed ice keeps "
     "compression and frictional strength",

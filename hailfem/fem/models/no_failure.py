@@ -109,6 +109,34 @@ def failed_inverted(rec, conn, e):
     pass
 
 
+@njit(inline="always", fastmath=FASTMATH)
+def keeps_floored(rec):
+    return False
+
+
+@njit(inline="always", fastmath=FASTMATH)
+def enter_floor(rec, solid, conn, e, vol_now, vol0, jac, sm):
+    return 0.0, 0.0
+
+
+@njit(inline="always", fastmath=FASTMATH)
+def floored_pressure(rec, conn, e):
+    return 0.0
+
+
+@njit(inline="always", fastmath=FASTMATH)
+def floored_disperses(rec, e, vol_now):
+    return True
+
+
+# the floor stages of a model whose failed elements leave the mesh at the distortion floor
+LEAVES_AT_FLOOR = {
+    "keeps_floored": keeps_floored,
+    "enter_floor": enter_floor,
+    "floored_pressure": floored_pressure,
+    "floored_disperses": floored_disperses,
+}
+
 # the failure stages of a model that never keeps failed elements in the mesh
 NEVER_CRUSHED = {
     "failure_prepass": failure_prepass,
@@ -121,6 +149,7 @@ NEVER_CRUSHED = {
     "failed_energy": failed_energy,
     "failed_leave": failed_leave,
     "failed_inverted": failed_inverted,
+    **LEAVES_AT_FLOOR,
 }
 
 MODEL = Model(

@@ -25,7 +25,8 @@ __all__ = list(
     "volumetric_energy "
     "drop_inverted may_erode failure_prepass tension_verdict mark_failed failed_has_deviator "
     "failed_deviator failed_disperses failed_mean_stress failed_wave_modulus failed_energy "
-    "failed_leave failed_inverted bulk_viscosity contact_before contact_after "
+    "failed_leave failed_inverted keeps_floored enter_floor floored_pressure floored_disperses "
+    "bulk_viscosity contact_before contact_after "
     "contact_step contact_predict contact_settle target_displacement".split()
 )
 
@@ -177,6 +178,30 @@ failed_inverted = _stage(
     "failed_inverted",
     "rec, conn, e",
     "Failed ``e`` inverted: forget whatever the failure model keeps of it.",
+)
+
+# --- failed elements at the distortion floor (status ``FLOORED``) --------------------------
+keeps_floored = _stage(
+    "keeps_floored",
+    "rec",
+    "Whether a failed element whose step falls below the distortion floor stays in the mesh "
+    "as a compression-only plateau (status ``FLOORED``) instead of leaving it (a constant).",
+)
+enter_floor = _stage(
+    "enter_floor",
+    "rec, solid, conn, e, vol_now, vol0, jac, sm",
+    "Failed ``e`` at mean stress ``sm`` (Pa) reaches the distortion floor and stays as a "
+    "plateau: ``(released, counted)`` as :func:`failed_leave`.",
+)
+floored_pressure = _stage(
+    "floored_pressure",
+    "rec, conn, e",
+    "The pressure (Pa, positive in compression) floored ``e`` resists further compression with.",
+)
+floored_disperses = _stage(
+    "floored_disperses",
+    "rec, e, vol_now",
+    "Whether floored ``e`` at volume ``vol_now`` has come apart (it leaves as dispersed).",
 )
 
 # --- bulk viscosity -------------------------------------------------------------------------
