@@ -42,7 +42,7 @@ def _body(mesh, fraction, material):
     return make_body(p, mesh[1], material.density, fix=fix, mass_fraction=fraction)
 
 
-@pytest.mark.parametrize("failure", ["none", "fail", "crush"])
+@pytest.mark.parametrize("failure", ["none", "fail", "crush", "crush-plateau"])
 def test_half_and_quarter_models_equal_the_full_model(quarter_sphere, failure):
     """The full and half meshes are the quarter mirrored, so the three discretise the same
     body: their force histories agree to round-off (1e-6 of the peak) for the first 60 us;
@@ -64,7 +64,15 @@ def test_half_and_quarter_models_equal_the_full_model(quarter_sphere, failure):
             r.force[:60], full.force[:60], rtol=0, atol=1e-6 * full.force.max()
         )
         assert r.force.max() == pytest.approx(full.force.max(), rel=5e-3)
-        assert r.summary.impulse_Ns == pytest.approx(full.summary.impulse_Ns, rel=5e-3)
+        if failure == "crush-plateau":
+            # the plateau's on/off decision (compression or not) carries round-off further,
+            # and the runs end at different times: the quarter model by the end rule at 1.03
+            # ms, the full one at its time limit, 0.9 % more impulse from late debris. Up to
+            # the shorter run's end they agree (-0.25 % measured)
+            n = min(len(r.force), len(full.force))
+            assert r.force[:n].sum() == pytest.approx(full.force[:n].sum(), rel=5e-3)
+        else:
+            assert r.summary.impulse_Ns == pytest.approx(full.summary.impulse_Ns, rel=5e-3)
         assert r.summary.mass_kg == pytest.approx(full.summary.mass_kg, rel=1e-12)
 
 
@@ -96,6 +104,7 @@ TREATMENTS = {
     "erode": {"failure": "erode", "failure_delay": 0.0},
     "fail": {"failure": "fail"},
     "crush": {"failure": "crush"},
+    "crush-plateau": {"failure": "crush-plateau"},
     "none": {"failure": "none"},
 }
 

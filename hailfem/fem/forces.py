@@ -160,6 +160,11 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
                     )
                 if st == L.FAILED:
                     failed_inverted(phys.failure, conn, e)
+                if plateau and st == L.FLOORED and kin[R_VOL_MID * BLOCK + j] > 0.0:
+                    # its last stress's half of the trapezoid
+                    d_plastic += (
+                        0.5 * sm[e] * kin[R_TRACE * BLOCK + j] * kin[R_VOL_MID * BLOCK + j] * dt
+                    )
                 status[e] = L.ERODED_INVERTED
                 n_gone += 1
                 continue
@@ -284,6 +289,7 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
                 if floored_disperses(phys.failure, e, vol_end):
                     status[e] = L.ERODED_DISPERSED
                     n_gone += 1
+                    d_plastic += 0.5 * sm[e] * tr * vol_mid * dt  # its last stress's half
                     continue
 
             if plateau and st == L.FLOORED:
@@ -317,8 +323,9 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
                 # resists compression with its plateau pressure, carries nothing in expansion:
                 # the work done on it is dissipated
                 sm_new = -floored_pressure(phys.failure, conn, e) if tr < 0.0 else 0.0
-                # the work its stress did over the step: the old and new stress, trapezoidal
-                sm_old = sm[e] if st_start == L.FLOORED else sm_new
+                # the work of its stress over the step, trapezoidal as the ledger counts the
+                # nodal forces': the step it enters, the crushed stress's half was released
+                sm_old = sm[e] if st_start == L.FLOORED else 0.0
                 dpl = 0.5 * (sm_old + sm_new) * tr * vol_mid * dt
                 dvis = 0.0
             if dt_e < dt_distorted and erodes:

@@ -69,8 +69,8 @@ class ImpactSummary:
 
     @property
     def failed_fraction(self) -> float:
-        """Fraction of elements failed (crushed ice) and still in the mesh."""
-        return float(self.element_fates.get("failed", 0.0))
+        """Fraction of elements failed (crushed ice, floored included) and still in the mesh."""
+        return float(self.element_fates.get("failed", 0.0) + self.element_fates.get("floored", 0.0))
 
     def to_dict(self) -> dict:
         d = asdict(self)

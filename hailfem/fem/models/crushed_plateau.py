@@ -55,9 +55,9 @@ def pack(options: CrushedPlateauOptions, ctx: PackContext) -> CrushedPlateauReco
 def failure_prepass(rec, solid, nodes, conn, active, n_active, status):
     energy = crushed_ice.failure_prepass(rec, solid, nodes, conn, active, n_active, status)
     if energy == 0.0:
-        # no crushed element left under compression (crush's prepass then keeps the last
-        # mean stress at the nodes, which only its crushed elements read): the pile carries
-        # nothing a floored element could take up
+        # no node of the crushed phase under compression: the pile carries nothing a floored
+        # element could take up (with no crushed element left, crush's prepass keeps the
+        # last mean stress at the nodes)
         awake, c_sm = nodes.awake, rec.c_sm
         for i in range(nodes.n_awake[0]):
             c_sm[awake[i]] = 0.0
