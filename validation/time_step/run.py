@@ -193,20 +193,39 @@ def cheapest_floor(res: dict) -> dict | None:
     return best
 
 
+# candidates held to issue 17's 5 % against the converged floor: what the check says, why
+HELD = {
+    "default": (
+        "the default's distortion floor (0.7) against the converged floor (0.2)",
+        "issue 17: the default within 5 % for every class; the distortion floor is a numerical "
+        "limit, not ice physics, so its error is part of that budget",
+    ),
+    PLATEAU: (
+        "crush-plateau at the default's distortion floor (0.7) against the converged floor "
+        "(crush, 0.2)",
+        "issue 17's 5 % for the pile kept past the floor; the default (crush at the same floor) "
+        "misses it on the fast flat classes, so the check tells the two apart",
+    ),
+}
+
+
+def _held(check: Check, name: str, label: str, cand: str, d: dict) -> None:
+    what, reason = HELD[cand]
+    check(
+        f"{name}: {label} peak, {what}, paired over six meshes",
+        measured(d) and abs(d["mean"]) <= ACCURACY,
+        f"{d['mean']:+.1%} (standard error {d['se']:.1%})",
+        f"within {ACCURACY:.0%}",
+        reason=reason,
+        scope=dict(CANDIDATES[cand]) if CANDIDATES[cand] else None,
+    )
+
+
 def evaluate(res: dict, check: Check) -> dict:
     for name, row in res["classes"].items():
         for label, key in PEAKS.items():
             ref = {k: v[key] for k, v in row["against_converged"].items()}
-            d = ref["default"]
-            check(
-                f"{name}: {label} peak, the default's distortion floor (0.7) against the "
-                "converged floor (0.2), paired over six meshes",
-                measured(d) and abs(d["mean"]) <= ACCURACY,
-                f"{d['mean']:+.1%} (standard error {d['se']:.1%})",
-                f"within {ACCURACY:.0%}",
-                reason="issue 17: the default within 5 % for every class; the distortion floor "
-                "is a numerical limit, not ice physics, so its error is part of that budget",
-            )
+            _held(check, name, label, "default", ref["default"])
             p = ref[PLATEAU_PROBE]
             check(
                 f"{name}: {label} peak, floor 0.3 against 0.2: the reference is converged",
@@ -217,18 +236,7 @@ def evaluate(res: dict, check: Check) -> dict:
                 "moves the peaks; differences under 1 % are inside issue 17's 5 % with room",
                 scope=dict(CANDIDATES[PLATEAU_PROBE]),
             )
-            d = ref[PLATEAU]
-            check(
-                f"{name}: {label} peak, crush-plateau at the default's distortion floor (0.7) "
-                "against the converged floor (crush, 0.2), paired over six meshes",
-                measured(d) and abs(d["mean"]) <= ACCURACY,
-                f"{d['mean']:+.1%} (standard error {d['se']:.1%})",
-                f"within {ACCURACY:.0%}",
-                reason="issue 17's 5 % for the pile kept past the floor; the default (crush at "
-                "the same floor) misses it on the fast flat classes, so the check tells the two "
-                "apart",
-                scope=dict(CANDIDATES[PLATEAU]),
-            )
+            _held(check, name, label, PLATEAU, ref[PLATEAU])
     res["verdicts"] = verdicts(res)
     res["cheapest_floor_within_accuracy"] = cheapest_floor(res)
     for cand in EVIDENCE:
