@@ -42,21 +42,28 @@ def _body(mesh, fraction, material):
     return make_body(p, mesh[1], material.density, fix=fix, mass_fraction=fraction)
 
 
-@pytest.mark.parametrize("failure", ["none", "fail", "crush", "crush-plateau"])
+def _mirror_runs(quarter, failure: str) -> dict:
+    """The quarter mesh, it mirrored once (half) and twice (full), each run the same way:
+    ``{model fraction: run}``."""
+    mat = Material.preset()
+    half = mirror(*quarter, axis=1)
+    meshes = {0.25: quarter, 0.5: half, 1.0: mirror(*half, axis=0)}
+    s = SolverSettings.of(failure=failure, force_filter="raw")
+    return {
+        frac: simulate(
+            _body(mesh, frac, mat), mat, s, np.array([0.0, 0.0, -50.0]), time_scale=0.02 / 50
+        )
+        for frac, mesh in meshes.items()
+    }
+
+
+@pytest.mark.parametrize("failure", ["none", "fail", "crush"])
 def test_half_and_quarter_models_equal_the_full_model(quarter_sphere, failure):
     """The full and half meshes are the quarter mirrored, so the three discretise the same
     body: their force histories agree to round-off (1e-6 of the peak) for the first 60 us;
     later, round-off grows through plastic flow and failure decisions, and peak and impulse
     still agree to 0.5 %."""
-    mat = Material.preset()
-    q = quarter_sphere
-    half = mirror(*q, axis=1)
-    meshes = {0.25: q, 0.5: half, 1.0: mirror(*half, axis=0)}
-    s = SolverSettings.of(failure=failure, force_filter="raw")
-    runs = {}
-    for frac, mesh in meshes.items():
-        body = _body(mesh, frac, mat)
-        runs[frac] = simulate(body, mat, s, np.array([0.0, 0.0, -50.0]), time_scale=0.02 / 50)
+    runs = _mirror_runs(quarter_sphere, failure)
     full = runs[1.0]
     for frac in (0.5, 0.25):
         r = runs[frac]
@@ -64,15 +71,27 @@ def test_half_and_quarter_models_equal_the_full_model(quarter_sphere, failure):
             r.force[:60], full.force[:60], rtol=0, atol=1e-6 * full.force.max()
         )
         assert r.force.max() == pytest.approx(full.force.max(), rel=5e-3)
-        if failure == "crush-plateau":
-            # the plateau's on/off decision (compression or not) carries round-off further,
-            # and the runs end at different times: the quarter model by the end rule at 1.03
-            # ms, the full one at its time limit, 0.9 % more impulse from late debris. Up to
-            # the shorter run's end they agree (-0.25 % measured)
-            n = min(len(r.force), len(full.force))
-            assert r.force[:n].sum() == pytest.approx(full.force[:n].sum(), rel=5e-3)
-        else:
-            assert r.summary.impulse_Ns == pytest.approx(full.summary.impulse_Ns, rel=5e-3)
+        assert r.summary.impulse_Ns == pytest.approx(full.summary.impulse_Ns, rel=5e-3)
+        assert r.summary.mass_kg == pytest.approx(full.summary.mass_kg, rel=1e-12)
+
+
+def test_crush_plateau_mirror_models_equal_the_full_model_while_all_three_run(quarter_sphere):
+    """crush-plateau on the same three discretisations: round-off for the first 60 us and the
+    peak to 0.5 % as for every model, and the impulse to 0.5 % up to the end of the shorter
+    run.  Its whole-run impulses are not comparable: the plateau's on/off decision (the
+    element compressed or not) carries round-off further, and the runs end at different
+    times (measured: the quarter model by the end rule at 1.03 ms, the full one at its time
+    limit, with 0.9 % more impulse from debris that lands late; up to 1.03 ms -0.25 %)."""
+    runs = _mirror_runs(quarter_sphere, "crush-plateau")
+    full = runs[1.0]
+    for frac in (0.5, 0.25):
+        r = runs[frac]
+        np.testing.assert_allclose(
+            r.force[:60], full.force[:60], rtol=0, atol=1e-6 * full.force.max()
+        )
+        assert r.force.max() == pytest.approx(full.force.max(), rel=5e-3)
+        n = min(len(r.force), len(full.force))
+        assert r.force[:n].sum() == pytest.approx(full.force[:n].sum(), rel=5e-3)
         assert r.summary.mass_kg == pytest.approx(full.summary.mass_kg, rel=1e-12)
 
 

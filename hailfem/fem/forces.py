@@ -317,11 +317,9 @@ def internal_forces(nodes, elements, solid, control, phys, dt, ledger):
                 elastic -= counted
                 st = L.FLOORED
                 sxx = syy = szz = sxy = syz = szx = 0.0
-                dpl = 0.0
                 q_visc, dt_e = 0.0, np.inf
             if plateau and st == L.FLOORED:
-                # resists compression with its plateau pressure, carries nothing in expansion:
-                # the work done on it is dissipated
+                # resists compression with its plateau pressure, carries nothing in expansion
                 sm_new = -floored_pressure(phys.failure, conn, e) if tr < 0.0 else 0.0
                 # the work of its stress over the step, trapezoidal as the ledger counts the
                 # nodal forces': the step it enters, the crushed stress's half was released
