@@ -32,6 +32,8 @@ __all__ = [
     "SCOPES",
     "ValidationFailed",
     "finish",
+    "provenance",
+    "PROVENANCE_NOT_RECORDED",
     "recheck",
     "restamp",
     "script_main",
@@ -292,17 +294,71 @@ class Check:
         )
 
 
+# what a study that carries over measurements of a run that recorded no provenance passes on
+PROVENANCE_NOT_RECORDED = {
+    "solver_source": None,
+    "why": "measurements carried over from a run before results recorded their code",
+}
+
+
+def provenance() -> dict:
+    """The code a study's measurements come from, recorded in its ``results.json``:
+    ``solver_source`` (:func:`hailfem.run.version.source_version`, the hash of the mesher,
+    solver and stone stage and the ice presets: equal on every machine with the same files),
+    ``libraries`` (their versions), ``git_head`` and whether the checkout had uncommitted
+    changes (None outside a git checkout; a run usually precedes the commit that stores its
+    results, so HEAD is the commit those changes were made on), and when it finished (UTC)."""
+    import datetime
+    import subprocess
+
+    from hailfem.run.version import library_versions, source_version
+
+    root = Path(__file__).resolve().parents[1]
+
+    def git(*args: str) -> str | None:
+        try:
+            out = subprocess.run(
+                ["git", *args], cwd=root, capture_output=True, text=True, timeout=10
+            )
+        except (OSError, subprocess.SubprocessError):
+            return None
+        return out.stdout.strip() if out.returncode == 0 else None
+
+    head = git("rev-parse", "--short=12", "HEAD") if (root / ".git").exists() else None
+    status = git("status", "--porcelain", "--", "hailfem") if head else None
+    return {
+        "solver_source": source_version(),
+        "libraries": library_versions(),
+        "git_head": head,
+        "uncommitted_changes_in_hailfem": None if status is None else bool(status),
+        "finished_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
+
+
 def finish(
     folder: Path, results: dict, report: str | None, check: Check, timed: bool = True
 ) -> dict:
     """Write a full study's ``results.json`` (with its checks and their counts) and report,
     then raise :class:`ValidationFailed` if any check failed: every full study asserts its
-    targets, and a study with a failing check exits non-zero."""
+    targets, and a study with a failing check exits non-zero.
+
+    A run that measured (``timed``) records its :func:`provenance`.  Results carried over
+    from an earlier run keep that run's provenance (a study that reruns part of its
+    measurements passes the stored ``provenance`` on); this run is then listed under
+    ``provenance_of_partial_reruns``.  A recheck measures nothing and records nothing."""
     import time
 
     results = {**results, "checks": check.items, "check_counts": check.counts()}
     if timed:  # a recheck measures nothing: it keeps the stored wall time, if any
         results.setdefault("wall_time_s", time.perf_counter() - check.started)
+        now = provenance()
+        if results.get("provenance"):
+            results["provenance_of_partial_reruns"] = [
+                *results.get("provenance_of_partial_reruns", []),
+                now,
+            ]
+        else:
+            results["provenance"] = now
     write_results(folder, results, report)
     check.assert_all()
     return results

@@ -118,7 +118,63 @@ def render_validation_readme(root: str | Path | None = None) -> str:
             )
             + " |"
         )
-    return HEAD + "\n".join(rows) + "\n"
+    return HEAD + "\n".join(rows) + "\n" + _provenance_section(root)
+
+
+PROVENANCE_HEAD = """
+## The code behind each result
+
+Each full run records the code it measured (`provenance` in its `results.json`,
+`hailfem.validation.provenance`): the solver source, a hash of `hailfem/fem`, `hailfem/mesh`,
+`hailfem/stone` and the ice presets (`hailfem.run.version.source_version`, the same on every
+machine with the same files), and git's HEAD at the run (the results are usually committed in
+the commit after it). Only the cases that simulate stones depend on the solver source. A result
+that ran on another solver source may still be today's to round-off (`code_equivalence` checks
+that for the default); this table says only which code measured it.
+"""
+
+
+def _provenance_cell(data: dict, today: str) -> list[str]:
+    p = data.get("provenance") or {}
+    src = p.get("solver_source")
+    if not src:
+        return ["not recorded", "unknown", "", ""]
+    same = "yes" if src == today else "no"
+    parts = data.get("parts_from_other_solver_source") or []
+    later = data.get("provenance_of_partial_reruns") or []
+    if parts:
+        same += f" (read back from another run: {', '.join(parts)})"
+    if later:
+        same += "; partly rerun on " + ", ".join(
+            f"{r.get('solver_source')} ({str(r.get('finished_utc', ''))[:10]})" for r in later
+        )
+    head = p.get("git_head") or "no git checkout"
+    if p.get("uncommitted_changes_in_hailfem"):
+        head += " + uncommitted changes"
+    return [f"`{src}`", same, str(p.get("finished_utc", ""))[:16].replace("T", " "), head]
+
+
+def _provenance_section(root: Path) -> str:
+    """Which code each case's results were measured on, against today's solver source."""
+    from hailfem.run.version import source_version
+
+    today = source_version()
+    rows = []
+    for res in sorted(root.glob("*/results.json")):
+        data = json.loads(res.read_text(encoding="utf-8"))
+        rows.append([f"[{res.parent.name}]({res.parent.name}/)", *_provenance_cell(data, today)])
+    recorded = [r for r in rows if r[2] != "unknown"]
+    current = [r for r in recorded if r[2].startswith("yes")]
+    summary = (
+        f"Today's solver source: `{today}`. {len(recorded)} of {len(rows)} cases record the "
+        f"code they ran on; {len(current)} of them ran on today's solver source.\n\n"
+    )
+    table = "\n".join(
+        ["| case | solver source at the run | today's | finished (UTC) | git HEAD at the run |"]
+        + ["|---|---|---|---|---|"]
+        + ["| " + " | ".join(_cell(x) for x in r) + " |" for r in rows]
+    )
+    return PROVENANCE_HEAD + "\n" + summary + table + "\n"
 
 
 def write_or_check(path: Path, text: str, write: bool) -> int:

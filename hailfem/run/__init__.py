@@ -25,6 +25,7 @@ _WHERE = {
     "field_stone_specs": "specs",
     "ResultStore": "store",
     "code_version": "version",
+    "source_version": "version",
 }
 
 __all__ = sorted(_WHERE)

@@ -38,7 +38,13 @@ import numpy as np
 
 from hailfem.fem import SolverSettings
 from hailfem.stone import simulate_stone, stone_spec
-from hailfem.validation import Check, finish, markdown_table, script_main
+from hailfem.validation import (
+    PROVENANCE_NOT_RECORDED,
+    Check,
+    finish,
+    markdown_table,
+    script_main,
+)
 
 HERE = Path(__file__).resolve().parent
 
@@ -233,6 +239,8 @@ def main(argv=None) -> dict:
     if a.forecast_only:
         stored = json.loads((HERE / "results.json").read_text(encoding="utf-8"))
         res.update({g: stored[g] for g in ("stones", "real_storm")})
+        # the default's and the time limit's runs are the stored ones: their code stays theirs
+        res["provenance"] = stored.get("provenance") or dict(PROVENANCE_NOT_RECORDED)
         t0 = time.perf_counter()
         for group, every in (("stones", STONES), ("real_storm", storm)):
             k = STONES_K if group == "stones" else REAL_STORM_K

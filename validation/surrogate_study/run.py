@@ -71,7 +71,9 @@ class Steps:
         t0 = time.perf_counter()
         go()
         wall = time.perf_counter() - t0
-        self.walls[name] = {"wall_s": wall}
+        from hailfem.run.version import source_version
+
+        self.walls[name] = {"wall_s": wall, "solver_source": source_version()}
         if self.path is not None:
             from hailfem.atomic import atomic_write_text
 
@@ -687,6 +689,13 @@ def _default_storm_report(d: dict) -> str:
     )
 
 
+def _older_steps(walls: dict) -> list[str]:
+    """The steps read back from a run on another solver source (or one that recorded none)."""
+    from hailfem.run.version import source_version
+
+    return [n for n, w in walls.items() if w.get("solver_source") != source_version()]
+
+
 def _walls_report(walls: dict) -> str:
     """Each step's wall time and where it comes from (a resumed step's, from its record)."""
     rows = [
@@ -909,6 +918,8 @@ def main(argv=None) -> dict:
         },
         "real_storm": storm,
         "step_walls_s": walls,
+        # a resumed step ran on the code of its own run: those of another solver say so
+        "parts_from_other_solver_source": _older_steps(walls),
         # the steps' own walls: a resumed run's process time would leave out what it reused
         "wall_time_s": sum(w["wall_s"] for w in walls.values()) if walls else None,
     }
