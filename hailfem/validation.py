@@ -213,6 +213,9 @@ class Check:
         self.rules = tuple(rules)
         self.items: list[dict] = []
         self.started = time.perf_counter()
+        # the code this process runs is the code imported now, not the code on disk when the
+        # study finishes (an edit or commit during a long run must not be recorded as it)
+        self.provenance = provenance()
 
     def meta(self, name: str, **given) -> dict:
         """``scope``, ``kind`` and ``reason`` of the check ``name``: the study's defaults,
@@ -301,13 +304,17 @@ PROVENANCE_NOT_RECORDED = {
 }
 
 
+STUDY_CODE = (":(glob)validation/**/*.py",)  # the studies' own code, beside the package
+
+
 def provenance() -> dict:
     """The code a study's measurements come from, recorded in its ``results.json``:
     ``solver_source`` (:func:`hailfem.run.version.source_version`, the hash of the mesher,
     solver and stone stage and the ice presets: equal on every machine with the same files),
-    ``libraries`` (their versions), ``git_head`` and whether the checkout had uncommitted
-    changes (None outside a git checkout; a run usually precedes the commit that stores its
-    results, so HEAD is the commit those changes were made on), and when it finished (UTC)."""
+    ``libraries`` (their versions), ``git_head``, whether ``hailfem/`` or a study's code had
+    uncommitted changes (None outside a git checkout; a run usually precedes the commit that
+    stores its results, so HEAD is the commit those changes were made on), and the time (UTC).
+    :class:`Check` takes it when a study starts."""
     import datetime
     import subprocess
 
@@ -325,13 +332,17 @@ def provenance() -> dict:
         return out.stdout.strip() if out.returncode == 0 else None
 
     head = git("rev-parse", "--short=12", "HEAD") if (root / ".git").exists() else None
-    status = git("status", "--porcelain", "--", "hailfem") if head else None
+    status = (
+        git("--no-optional-locks", "status", "--porcelain", "--", "hailfem", *STUDY_CODE)
+        if head
+        else None
+    )
     return {
         "solver_source": source_version(),
         "libraries": library_versions(),
         "git_head": head,
-        "uncommitted_changes_in_hailfem": None if status is None else bool(status),
-        "finished_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "uncommitted_code_changes": None if status is None else bool(status),
+        "started_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
 
 
@@ -342,16 +353,18 @@ def finish(
     then raise :class:`ValidationFailed` if any check failed: every full study asserts its
     targets, and a study with a failing check exits non-zero.
 
-    A run that measured (``timed``) records its :func:`provenance`.  Results carried over
-    from an earlier run keep that run's provenance (a study that reruns part of its
-    measurements passes the stored ``provenance`` on); this run is then listed under
-    ``provenance_of_partial_reruns``.  A recheck measures nothing and records nothing."""
+    A run that measured (``timed``) records its provenance (``check.provenance``, taken when
+    the study started; a study that measures other code sets it).  Results carried over from
+    an earlier run keep that run's provenance (a study that reruns part of its measurements
+    passes the stored ``provenance`` on); this run is then listed under
+    ``provenance_of_partial_reruns``.  A study that uses measurements of other runs lists them
+    in ``parts_from_other_runs``.  A recheck measures nothing and records nothing."""
     import time
 
     results = {**results, "checks": check.items, "check_counts": check.counts()}
     if timed:  # a recheck measures nothing: it keeps the stored wall time, if any
         results.setdefault("wall_time_s", time.perf_counter() - check.started)
-        now = provenance()
+        now = check.provenance
         if results.get("provenance"):
             results["provenance_of_partial_reruns"] = [
                 *results.get("provenance_of_partial_reruns", []),

@@ -37,7 +37,7 @@ def test_a_full_run_records_its_code_and_a_recheck_keeps_it(tmp_path):
     finish(tmp_path, {"measured": 1.0}, None, _one_check())
     first = _stored(tmp_path)["provenance"]
     assert first["solver_source"] == source_version()
-    assert first["finished_utc"].endswith("+00:00")
+    assert first["started_utc"].endswith("+00:00")
     assert "numba=" in first["libraries"]
     # a stored provenance from another solver: a recheck measures nothing and must keep it
     data = _stored(tmp_path)
@@ -49,7 +49,7 @@ def test_a_full_run_records_its_code_and_a_recheck_keeps_it(tmp_path):
 
 
 def test_a_partial_rerun_keeps_the_stored_provenance_and_lists_itself(tmp_path):
-    older = {"solver_source": "0123456789abcdef", "finished_utc": "2026-01-01T00:00:00+00:00"}
+    older = {"solver_source": "0123456789abcdef", "started_utc": "2026-01-01T00:00:00+00:00"}
     finish(tmp_path, {"provenance": older}, None, _one_check())
     data = _stored(tmp_path)
     assert data["provenance"] == older
@@ -66,17 +66,18 @@ def _case(root: Path, name: str, **results) -> None:
 
 def test_the_table_says_which_results_ran_on_today_s_solver(tmp_path):
     (tmp_path / "cases.json").write_text(json.dumps({"cases": {}}))
-    today = {"solver_source": source_version(), "finished_utc": "2026-12-18T15:00:00+00:00"}
+    today = {"solver_source": source_version(), "started_utc": "2026-12-18T15:00:00+00:00"}
     _case(tmp_path, "a_today", provenance={**today, "git_head": "abc", "libraries": ""})
     _case(tmp_path, "b_older", provenance={**today, "solver_source": "0123456789abcdef"})
     _case(tmp_path, "c_unknown")
     _case(
         tmp_path,
         "d_partly",
-        provenance=today,
-        parts_from_other_solver_source=["A"],
+        provenance={**today, "uncommitted_code_changes": True},
+        parts_from_other_runs=["step A read back"],
         provenance_of_partial_reruns=[{"solver_source": "fedcba9876543210"}],
     )
+    _case(tmp_path, "e_odd", provenance="not a dict", provenance_of_partial_reruns=[3])
     text = render_validation_readme(tmp_path)
     rows = {
         line.split("]")[0].strip("| ["): line.split(" | ")
@@ -86,15 +87,25 @@ def test_the_table_says_which_results_ran_on_today_s_solver(tmp_path):
     assert rows["a_today"][2] == "yes" and rows["a_today"][4].startswith("abc")
     assert rows["b_older"][2] == "no"
     assert rows["c_unknown"][1:3] == ["not recorded", "unknown"]
-    assert rows["d_partly"][2].startswith("yes (read back from another run: A)")
+    assert rows["d_partly"][2].startswith("yes (with measurements of other runs: step A read")
     assert "partly rerun on fedcba9876543210" in rows["d_partly"][2]
-    assert "3 of 4 cases record the code they ran on; 2 of them ran on today's" in text
+    assert rows["d_partly"][4] == "no git checkout + uncommitted changes |"
+    assert rows["e_odd"][1:3] == ["not recorded", "unknown"]
+    # a case with measurements of other runs is not counted as today's alone
+    assert "3 of 5 cases record the code they ran on; 1 of them ran on today's" in text
 
 
-def _source_version_of(copy: Path) -> str:
+def test_a_study_that_measures_other_code_records_that_code(tmp_path):
+    check = _one_check()
+    check.provenance = {**check.provenance, "solver_source": "0123456789abcdef"}
+    finish(tmp_path, {}, None, check)
+    assert _stored(tmp_path)["provenance"]["solver_source"] == "0123456789abcdef"
+
+
+def _source_version_of(copy: Path, code: str = "") -> str:
     env = {**os.environ, "PYTHONPATH": str(copy)}
     out = subprocess.run(
-        [sys.executable, "-c", "from hailfem.run.version import source_version as v; print(v())"],
+        [sys.executable, "-c", f"import hailfem.run.version as v; {code}print(v.source_version())"],
         cwd=copy,
         env=env,
         capture_output=True,
@@ -116,3 +127,27 @@ def test_the_solver_source_is_the_files_not_their_place(tmp_path):
     forces.write_text(forces.read_text().removesuffix("\n# an edit\n"))
     cli.write_text(cli.read_text() + "\n# an edit\n")
     assert _source_version_of(edited) == source_version()
+
+
+def test_the_solver_source_leaves_the_library_versions_out(tmp_path):
+    """Other library versions give another cache key (round-off may differ) but the same
+    solver source (the validation table's question is which code measured a result)."""
+    copy = copy_code(ROOT, tmp_path / "copy")
+    other = "v.library_versions = lambda: 'numba=0.0'; "
+    assert _source_version_of(copy, other) == source_version()
+    keys = [
+        subprocess.run(
+            [
+                sys.executable,
+                "-c",
+                f"import hailfem.run.version as v; {patch}print(v.code_version())",
+            ],
+            cwd=copy,
+            env={**os.environ, "PYTHONPATH": str(copy)},
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+        for patch in ("", other)
+    ]
+    assert keys[0] != keys[1]

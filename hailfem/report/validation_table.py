@@ -124,34 +124,37 @@ def render_validation_readme(root: str | Path | None = None) -> str:
 PROVENANCE_HEAD = """
 ## The code behind each result
 
-Each full run records the code it measured (`provenance` in its `results.json`,
-`hailfem.validation.provenance`): the solver source, a hash of `hailfem/fem`, `hailfem/mesh`,
-`hailfem/stone` and the ice presets (`hailfem.run.version.source_version`, the same on every
-machine with the same files), and git's HEAD at the run (the results are usually committed in
-the commit after it). Only the cases that simulate stones depend on the solver source. A result
-that ran on another solver source may still be today's to round-off (`code_equivalence` checks
-that for the default); this table says only which code measured it.
+Each full run records the code it measured, taken when it starts (`provenance` in its
+`results.json`, `hailfem.validation.provenance`): the solver source, a hash of `hailfem/fem`,
+`hailfem/mesh`, `hailfem/stone` and the ice presets (`hailfem.run.version.source_version`, the
+same on every machine with the same files), and git's HEAD at the run (the results are usually
+committed in the commit after it). Only the cases that simulate stones depend on the solver
+source. A case that uses measurements of other runs (another study's results, steps read back)
+names them; their code is theirs. A result that ran on another solver source may still be
+today's to round-off (`code_equivalence` checks that for the default); this table says only
+which code measured it.
 """
 
 
 def _provenance_cell(data: dict, today: str) -> list[str]:
-    p = data.get("provenance") or {}
+    p = data.get("provenance")
+    p = p if isinstance(p, dict) else {}
     src = p.get("solver_source")
-    if not src:
-        return ["not recorded", "unknown", "", ""]
-    same = "yes" if src == today else "no"
-    parts = data.get("parts_from_other_solver_source") or []
-    later = data.get("provenance_of_partial_reruns") or []
+    parts = [str(x) for x in data.get("parts_from_other_runs") or []]
+    later = [r for r in data.get("provenance_of_partial_reruns") or [] if isinstance(r, dict)]
+    same = ("yes" if src == today else "no") if src else "unknown"
     if parts:
-        same += f" (read back from another run: {', '.join(parts)})"
+        same += f" (with measurements of other runs: {'; '.join(parts)})"
     if later:
         same += "; partly rerun on " + ", ".join(
-            f"{r.get('solver_source')} ({str(r.get('finished_utc', ''))[:10]})" for r in later
+            f"{r.get('solver_source')} ({str(r.get('started_utc', ''))[:10]})" for r in later
         )
-    head = p.get("git_head") or "no git checkout"
-    if p.get("uncommitted_changes_in_hailfem"):
+    if not src:
+        return ["not recorded", same, "", ""]
+    head = str(p.get("git_head") or "no git checkout")
+    if p.get("uncommitted_code_changes"):
         head += " + uncommitted changes"
-    return [f"`{src}`", same, str(p.get("finished_utc", ""))[:16].replace("T", " "), head]
+    return [f"`{src}`", same, str(p.get("started_utc", ""))[:16].replace("T", " "), head]
 
 
 def _provenance_section(root: Path) -> str:
@@ -163,14 +166,15 @@ def _provenance_section(root: Path) -> str:
     for res in sorted(root.glob("*/results.json")):
         data = json.loads(res.read_text(encoding="utf-8"))
         rows.append([f"[{res.parent.name}]({res.parent.name}/)", *_provenance_cell(data, today)])
-    recorded = [r for r in rows if r[2] != "unknown"]
-    current = [r for r in recorded if r[2].startswith("yes")]
+    recorded = [r for r in rows if r[1] != "not recorded"]
+    current = [r for r in recorded if r[2] == "yes"]
     summary = (
         f"Today's solver source: `{today}`. {len(recorded)} of {len(rows)} cases record the "
-        f"code they ran on; {len(current)} of them ran on today's solver source.\n\n"
+        f"code they ran on; {len(current)} of them ran on today's solver source alone (no "
+        "measurement of another run in them).\n\n"
     )
     table = "\n".join(
-        ["| case | solver source at the run | today's | finished (UTC) | git HEAD at the run |"]
+        ["| case | solver source at the run | today's | started (UTC) | git HEAD at the run |"]
         + ["|---|---|---|---|---|"]
         + ["| " + " | ".join(_cell(x) for x in r) + " |" for r in rows]
     )

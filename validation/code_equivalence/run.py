@@ -150,6 +150,30 @@ def _compare(a: dict, b: dict) -> dict:
     return out
 
 
+def _short(commit: str, n: int = 12) -> str:
+    return subprocess.run(
+        ["git", "-C", str(ROOT), "rev-parse", f"--short={n}", commit],
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
+
+
+def _source_version_of(checkout: Path) -> str:
+    """The solver source (:func:`hailfem.run.version.source_version`) of another checkout."""
+    return subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "from hailfem.run.version import source_version; print(source_version())",
+        ],
+        cwd=checkout,
+        env={**os.environ, "PYTHONPATH": str(checkout)},
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="two treatments, k = 8")
@@ -209,6 +233,14 @@ def main(argv=None) -> dict:
                 check=True,
             )
         try:
+            # what is measured is the worktree of --new, not this checkout
+            check.provenance = {
+                **check.provenance,
+                "solver_source": _source_version_of(new_tree),
+                "git_head": _short(a.new),
+                "uncommitted_code_changes": False,
+                "measured": "a git worktree of git_head",
+            }
             exact_new = _copy_without_contraction(new_tree, tmp / "exact-new")
             exact_base = _copy_without_contraction(base, tmp / "exact-base")
             for what, name, kw in cases:
@@ -234,9 +266,7 @@ def main(argv=None) -> dict:
                     ["git", "-C", str(ROOT), "worktree", "remove", "--force", str(where)],
                     capture_output=True,
                 )
-    new_commit = subprocess.run(
-        ["git", "-C", str(ROOT), "rev-parse", "--short", a.new], capture_output=True, text=True
-    ).stdout.strip()
+    new_commit = _short(a.new, 7)
     out = {
         "baseline_commit": a.baseline,
         "new_commit": new_commit,

@@ -241,6 +241,8 @@ def main(argv=None) -> dict:
         res.update({g: stored[g] for g in ("stones", "real_storm")})
         # the default's and the time limit's runs are the stored ones: their code stays theirs
         res["provenance"] = stored.get("provenance") or dict(PROVENANCE_NOT_RECORDED)
+        if stored.get("provenance_of_partial_reruns"):
+            res["provenance_of_partial_reruns"] = stored["provenance_of_partial_reruns"]
         t0 = time.perf_counter()
         for group, every in (("stones", STONES), ("real_storm", storm)):
             k = STONES_K if group == "stones" else REAL_STORM_K

@@ -337,6 +337,9 @@ def main(argv=None) -> dict:
         "settings": SETTINGS,
         "default_rule_k20": {n: k20["stones"][n]["default"]["peak_filtered_kN"] for n in storm},
         "stones": {},
+        "parts_from_other_runs": [
+            "the default end rule's filtered peaks at k = 20 (validation/end_of_load/k20.json)"
+        ],
     }
     for n in storm:
         ks = _ks(n)

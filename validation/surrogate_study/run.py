@@ -49,6 +49,11 @@ from hailfem.validation import Check, finish, markdown_table, restamp, script_ma
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 TOLERANCE = SurrogateOptions().tolerance  # the default held-out peak error target
+# what the study takes from another study's results instead of measuring it
+MESH_SCATTER_USE = (
+    "the FE wall time per real-storm stone at k = 20 in the full-FE projection "
+    "(validation/mesh_scatter/results.json)",
+)
 
 
 class Steps:
@@ -693,7 +698,11 @@ def _older_steps(walls: dict) -> list[str]:
     """The steps read back from a run on another solver source (or one that recorded none)."""
     from hailfem.run.version import source_version
 
-    return [n for n, w in walls.items() if w.get("solver_source") != source_version()]
+    return [
+        f"step {n} read back from an earlier run"
+        for n, w in walls.items()
+        if w.get("solver_source") != source_version()
+    ]
 
 
 def _walls_report(walls: dict) -> str:
@@ -919,7 +928,7 @@ def main(argv=None) -> dict:
         "real_storm": storm,
         "step_walls_s": walls,
         # a resumed step ran on the code of its own run: those of another solver say so
-        "parts_from_other_solver_source": _older_steps(walls),
+        "parts_from_other_runs": _older_steps(walls) + list(MESH_SCATTER_USE),
         # the steps' own walls: a resumed run's process time would leave out what it reused
         "wall_time_s": sum(w["wall_s"] for w in walls.values()) if walls else None,
     }

@@ -697,6 +697,10 @@ def main(argv=None) -> dict:
             "how": "one process, warm, best of two",
         },
         "wall_time_s": time.perf_counter() - t0,
+        "parts_from_other_runs": [
+            "the ball's filtered-peak scatter over meshes that sets the crest band "
+            "(validation/mesh_scatter/results.json)"
+        ],
     }
     # evaluated from the JSON form, exactly as --recheck evaluates it
     res = evaluate(json.loads(json.dumps(measured, default=float)), check)
