@@ -304,15 +304,21 @@ PROVENANCE_NOT_RECORDED = {
 }
 
 
-STUDY_CODE = (":(glob)validation/**/*.py",)  # the studies' own code, beside the package
+# the code a study runs: the package's sources and ice presets and the studies' own scripts
+# (not the data files a regenerate rewrites, such as hailfem/data/validation_status.json)
+RUN_CODE = (
+    ":(glob)hailfem/**/*.py",
+    ":(glob)hailfem/data/*_ice.json",
+    ":(glob)validation/**/*.py",
+)
 
 
 def provenance() -> dict:
     """The code a study's measurements come from, recorded in its ``results.json``:
     ``solver_source`` (:func:`hailfem.run.version.source_version`, the hash of the mesher,
     solver and stone stage and the ice presets: equal on every machine with the same files),
-    ``libraries`` (their versions), ``git_head``, whether ``hailfem/`` or a study's code had
-    uncommitted changes (None outside a git checkout; a run usually precedes the commit that
+    ``libraries`` (their versions), ``git_head``, whether the code it runs (:data:`RUN_CODE`)
+    had uncommitted changes (None outside a git checkout; a run usually precedes the commit that
     stores its results, so HEAD is the commit those changes were made on), and the time (UTC).
     :class:`Check` takes it when a study starts."""
     import datetime
@@ -332,11 +338,7 @@ def provenance() -> dict:
         return out.stdout.strip() if out.returncode == 0 else None
 
     head = git("rev-parse", "--short=12", "HEAD") if (root / ".git").exists() else None
-    status = (
-        git("--no-optional-locks", "status", "--porcelain", "--", "hailfem", *STUDY_CODE)
-        if head
-        else None
-    )
+    status = git("--no-optional-locks", "status", "--porcelain", "--", *RUN_CODE) if head else None
     return {
         "solver_source": source_version(),
         "libraries": library_versions(),
