@@ -39,6 +39,7 @@ __all__ = [
     "script_main",
     "hertz_history",
     "copy_code",
+    "version_in",
 ]
 
 # the failure treatment that was the default before issue 9 (erosion after tension persisting
@@ -62,6 +63,23 @@ def copy_code(src: Path, dst: Path) -> Path:
     shutil.copytree(src / "hailfem", dst / "hailfem", ignore=shutil.ignore_patterns("__pycache__"))
     (dst / "meshes").symlink_to(src / "meshes")
     return dst
+
+
+def version_in(checkout: Path, name: str = "source_version", patch: str = "") -> str:
+    """``hailfem.run.version.<name>()`` of another checkout (a copy or a worktree), in a fresh
+    interpreter; ``patch`` is Python run first with the module as ``v`` (tests)."""
+    import os
+    import subprocess
+
+    code = f"import hailfem.run.version as v; {patch}print(v.{name}())"
+    return subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=checkout,
+        env={**os.environ, "PYTHONPATH": str(checkout)},
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
 
 
 def cpu_name() -> str:

@@ -11,14 +11,18 @@ changes when a solver file does.
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 from hailfem.report.validation_table import render_validation_readme
 from hailfem.run.version import source_version
-from hailfem.validation import PROVENANCE_NOT_RECORDED, Check, copy_code, finish, recheck
+from hailfem.validation import (
+    PROVENANCE_NOT_RECORDED,
+    Check,
+    copy_code,
+    finish,
+    recheck,
+    version_in,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -102,31 +106,18 @@ def test_a_study_that_measures_other_code_records_that_code(tmp_path):
     assert _stored(tmp_path)["provenance"]["solver_source"] == "0123456789abcdef"
 
 
-def _source_version_of(copy: Path, code: str = "") -> str:
-    env = {**os.environ, "PYTHONPATH": str(copy)}
-    out = subprocess.run(
-        [sys.executable, "-c", f"import hailfem.run.version as v; {code}print(v.source_version())"],
-        cwd=copy,
-        env=env,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    return out.stdout.strip()
-
-
 def test_the_solver_source_is_the_files_not_their_place(tmp_path):
     same = copy_code(ROOT, tmp_path / "same")
-    assert _source_version_of(same) == source_version()
+    assert version_in(same) == source_version()
     edited = copy_code(ROOT, tmp_path / "edited")
     forces = edited / "hailfem" / "fem" / "forces.py"
     forces.write_text(forces.read_text() + "\n# an edit\n")
-    assert _source_version_of(edited) != source_version()
+    assert version_in(edited) != source_version()
     # outside the solver's packages: the same solver
     cli = edited / "hailfem" / "cli" / "main.py"
     forces.write_text(forces.read_text().removesuffix("\n# an edit\n"))
     cli.write_text(cli.read_text() + "\n# an edit\n")
-    assert _source_version_of(edited) == source_version()
+    assert version_in(edited) == source_version()
 
 
 def test_the_solver_source_leaves_the_library_versions_out(tmp_path):
@@ -134,20 +125,6 @@ def test_the_solver_source_leaves_the_library_versions_out(tmp_path):
     solver source (the validation table's question is which code measured a result)."""
     copy = copy_code(ROOT, tmp_path / "copy")
     other = "v.library_versions = lambda: 'numba=0.0'; "
-    assert _source_version_of(copy, other) == source_version()
-    keys = [
-        subprocess.run(
-            [
-                sys.executable,
-                "-c",
-                f"import hailfem.run.version as v; {patch}print(v.code_version())",
-            ],
-            cwd=copy,
-            env={**os.environ, "PYTHONPATH": str(copy)},
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout.strip()
-        for patch in ("", other)
-    ]
+    assert version_in(copy, patch=other) == source_version()
+    keys = [version_in(copy, "code_version", patch) for patch in ("", other)]
     assert keys[0] != keys[1]

@@ -158,22 +158,6 @@ def _short(commit: str, n: int = 12) -> str:
     ).stdout.strip()
 
 
-def _source_version_of(checkout: Path) -> str:
-    """The solver source (:func:`hailfem.run.version.source_version`) of another checkout."""
-    return subprocess.run(
-        [
-            sys.executable,
-            "-c",
-            "from hailfem.run.version import source_version; print(source_version())",
-        ],
-        cwd=checkout,
-        env={**os.environ, "PYTHONPATH": str(checkout)},
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout.strip()
-
-
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="two treatments, k = 8")
@@ -197,7 +181,7 @@ def main(argv=None) -> dict:
                 for n, kw in treatments.items()
             },
         }
-    from hailfem.validation import Check, finish, markdown_table, restamp
+    from hailfem.validation import Check, finish, markdown_table, restamp, version_in
 
     # against adc9e0f the options are its physics, spelled out for this code
     new_options = issue8_physics if a.baseline == BASELINE else dict
@@ -236,7 +220,7 @@ def main(argv=None) -> dict:
             # what is measured is the worktree of --new, not this checkout
             check.provenance = {
                 **check.provenance,
-                "solver_source": _source_version_of(new_tree),
+                "solver_source": version_in(new_tree),
                 "git_head": _short(a.new),
                 "uncommitted_code_changes": False,
                 "measured": "a git worktree of git_head",
