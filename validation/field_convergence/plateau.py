@@ -19,7 +19,7 @@ import argparse
 import json
 from pathlib import Path
 
-from hailfem.validation import markdown_table, richardson, study_module
+from hailfem.validation import markdown_table, richardson, study_module, write_results
 
 HERE = Path(__file__).resolve().parent
 SETTINGS = {"failure": "crush-plateau"}
@@ -110,8 +110,7 @@ def main(argv=None) -> dict:
             rows,
         )
     )
-    (HERE / "plateau.json").write_text(json.dumps(res, indent=1) + "\n")
-    (HERE / "plateau.md").write_text(report)
+    write_results(HERE, res, report, stem="plateau")
     print(report)
     return res
 

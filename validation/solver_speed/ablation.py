@@ -13,7 +13,6 @@ check.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
@@ -114,7 +113,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--rounds", type=int, default=2)
     a = ap.parse_args(argv)
-    from hailfem.validation import cpu_name, markdown_table
+    from hailfem.validation import cpu_name, markdown_table, write_results
 
     variants = {"this code": None, **ABLATIONS}
     runs: dict[str, list[float]] = {n: [] for n in variants}
@@ -136,8 +135,7 @@ def main(argv=None) -> dict:
         + markdown_table(["variant", "ns per element-cycle", "change ns", "change"], rows)
         + "\n"
     )
-    (HERE / "ablation.json").write_text(json.dumps(res, indent=1) + "\n")
-    (HERE / "ablation.md").write_text(text)
+    write_results(HERE, res, text, stem="ablation")
     print(text)
     return res
 
